@@ -191,6 +191,76 @@ def _solve(constraints, path, gridpoints):
     return sd
 
 
+def time_optimal(robot, waypoints, *, times=None, gridpoints: int = 1000, x_upper=None, velocity_limit=None,
+                 acceleration_limit=None, torque_limit=None) -> Trajectory:
+    """Time-optimal TOPP-RA trajectory with the joint limits and an optional bound on ``sdot^2``.
+
+    The building block of :func:`retime` and of the baselines (a Cartesian speed cap, the ISO/TS 15066
+    Annex A linear model, separation monitoring): any limit that can be written as ``sdot^2 <= x_upper``
+    at the grid points. No safety certificate is computed (see :func:`certify`).
+
+    Parameters
+    ----------
+    robot : robots.Robot
+    waypoints : array_like (M, dof), toppra path, or callable q(s)
+        The geometric path (see :func:`planner.trajectory.as_path`).
+    times : array_like (M,), optional
+        Waypoint time stamps [s] (parametrise the spline only).
+    gridpoints : int
+        Number of TOPP-RA grid points (>= 3), uniform in the path parameter.
+    x_upper : array_like (gridpoints,) or callable, optional
+        Upper bound on ``sdot^2`` [(unit of s / s)^2] at each grid point (``inf`` allowed), or a callable
+        ``x_upper(s, q, dq_ds)`` of the grid (gridpoints,), configurations and tangents (gridpoints, dof)
+        returning it.
+    velocity_limit, acceleration_limit, torque_limit
+        As in :func:`retime`.
+
+    Returns
+    -------
+    Trajectory
+    """
+    if not isinstance(gridpoints, (int, np.integer)) or gridpoints < 3:
+        raise ValueError(f"gridpoints must be an integer >= 3, got {gridpoints!r}")
+    path = as_path(waypoints, robot.nq, times)
+    grid = np.linspace(*path.path_interval, gridpoints)
+    constraints = _kinematic_constraints(robot, velocity_limit, acceleration_limit, torque_limit)
+    if x_upper is not None:
+        bound = x_upper(grid, path(grid), path(grid, 1)) if callable(x_upper) else x_upper
+        bound = np.asarray(bound, dtype=float)
+        if bound.shape != grid.shape:
+            raise ValueError(f"x_upper must have one value per grid point ({grid.size}), got shape {bound.shape}")
+        if np.any(np.isnan(bound)) or np.any(bound < 0):
+            i = int(np.argmax(np.isnan(bound) | (bound < 0)))
+            raise ValueError(f"x_upper must be >= 0 (inf allowed), got {bound[i]!r} at grid point {i}")
+        vel = robot.velocity_limit if velocity_limit is None else np.broadcast_to(velocity_limit, (robot.nq,))
+        dq = path(grid, 1)
+        with np.errstate(divide="ignore"):
+            x_vel = np.min(vel[None, :] ** 2 / np.maximum(dq * dq, 1e-300), axis=1)
+        # toppra's LP needs finite bounds: beyond twice the joint-velocity bound it is never active
+        constraints = constraints + [_SafetyBound(np.minimum(bound, np.minimum(2.0 * x_vel, 1e8)))]
+    sd = _solve(constraints, path, grid)
+    if sd is None:
+        raise ValueError("toppra found no solution: the path cannot be timed within the joint limits"
+                         + (" and the given x_upper" if x_upper is not None else ""))
+    return Trajectory.from_sdot(path, grid, sd)
+
+
+def sample_times(trajectory: Trajectory, samples_per_interval: int = 10, rate: float = 1000.0) -> np.ndarray:
+    """Times [s] at which a trajectory is checked densely, shape (n,), increasing.
+
+    Every controller tick ``k / rate`` and the end, plus, on each grid interval, equally spaced times
+    (from its start) so that it holds at least ``samples_per_interval`` samples.
+    """
+    if not (isinstance(samples_per_interval, (int, np.integer)) and samples_per_interval >= 1):
+        raise ValueError(f"samples_per_interval must be an integer >= 1, got {samples_per_interval!r}")
+    if not (rate > 0 and math.isfinite(rate)):
+        raise ValueError(f"rate must be a positive number of Hz, got {rate!r}")
+    t_grid = trajectory.times
+    frac = np.arange(samples_per_interval) / samples_per_interval
+    return np.unique(np.r_[(t_grid[:-1, None] + np.diff(t_grid)[:, None] * frac).ravel(),
+                           np.arange(0.0, trajectory.duration, 1.0 / rate), trajectory.duration])
+
+
 def hazard_energy(robot, hazards, q, dq, mode, human_position=None):
     """Transferable energy ``1/2 mu (u . v)^2`` [J], shape (len(q), H), with ``v = J dq``.
 
@@ -279,9 +349,7 @@ def certify(robot, trajectory: Trajectory, hazards, mode: str = "worst", *, samp
         energy must shrink: rows of (interval index, worst E/E*).
     """
     t_grid = trajectory.times
-    frac = np.arange(samples_per_interval) / samples_per_interval
-    t = np.unique(np.r_[(t_grid[:-1, None] + np.diff(t_grid)[:, None] * frac).ravel(),
-                        np.arange(0.0, trajectory.duration, 1.0 / rate), trajectory.duration])
+    t = sample_times(trajectory, samples_per_interval, rate)
     s, sd, _ = trajectory.path_state(t)
     q, qd = trajectory.path(s), trajectory.path(s, 1) * sd[:, None]
     s0, s1 = trajectory.gridpoints[0], trajectory.gridpoints[-1]

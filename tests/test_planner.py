@@ -651,3 +651,54 @@ def test_default_spec_is_clamped_and_usable(robot):
     hazards = planner.resolve(spec, robot)
     assert {h.site for h in hazards} == {"A", "B", "C"}
     assert all(math.isinf(h.human_mass) and h.force_limit == 130.0 for h in hazards)
+
+
+# ------------------------------------------------------------- 7. building blocks for the baselines
+
+def test_time_optimal_without_bound_is_the_kinematic_optimum(line_case, robot, line_waypoints):
+    _, result = line_case
+    traj = planner.time_optimal(robot, line_waypoints, gridpoints=GRID["line"])
+    assert traj.duration == pytest.approx(result.kinematic_duration, rel=1e-9)
+
+
+def test_time_optimal_respects_an_sdot_bound(robot, line_waypoints):
+    free = planner.time_optimal(robot, line_waypoints, gridpoints=200)
+    cap = 0.25 * float(np.max(free.sdot ** 2))
+    traj = planner.time_optimal(robot, line_waypoints, gridpoints=200, x_upper=np.full(200, cap))
+    assert np.max(traj.sdot ** 2) <= cap * (1 + 1e-6)
+    assert np.max(traj.sdot ** 2) >= 0.99 * cap          # the cap binds
+    assert traj.duration > free.duration
+    # a callable bound receives the grid, the configurations and the tangents
+    seen = {}
+
+    def bound(s, q, dq):
+        seen.update(s=s, q=q, dq=dq)
+        return np.full(s.shape, cap)
+
+    same = planner.time_optimal(robot, line_waypoints, gridpoints=200, x_upper=bound)
+    assert same.duration == pytest.approx(traj.duration, rel=1e-12)
+    np.testing.assert_allclose(seen["q"], same.path(seen["s"]), atol=0)
+    assert seen["dq"].shape == (200, 6)
+
+
+@pytest.mark.parametrize("bad, message", [(np.full(7, 1.0), r"one value per grid point \(10\)"),
+                                          (np.r_[np.ones(9), -1.0], r"x_upper must be >= 0.*-1.0.*grid point 9"),
+                                          (np.r_[np.nan, np.ones(9)], r"x_upper must be >= 0.*nan.*grid point 0")])
+def test_time_optimal_bad_bound(robot, line_waypoints, bad, message):
+    with pytest.raises(ValueError, match=message):
+        planner.time_optimal(robot, line_waypoints, gridpoints=10, x_upper=bad)
+
+
+def test_sample_times_cover_ticks_and_intervals(line_case):
+    _, result = line_case
+    traj = result.trajectory
+    t = planner.sample_times(traj, samples_per_interval=10, rate=1000.0)
+    assert t[0] == 0.0 and t[-1] == traj.duration and np.all(np.diff(t) > 0)
+    ticks = np.arange(0.0, traj.duration, 1e-3)
+    assert np.all(np.isin(ticks, t))
+    per_interval = np.histogram(t[:-1], bins=traj.times)[0]
+    assert per_interval.min() >= 10
+    with pytest.raises(ValueError, match=r"samples_per_interval must be an integer >= 1, got 0"):
+        planner.sample_times(traj, 0)
+    with pytest.raises(ValueError, match=r"rate must be a positive number of Hz, got -1"):
+        planner.sample_times(traj, 10, -1.0)
