@@ -248,17 +248,36 @@ def time_optimal(robot, waypoints, *, times=None, gridpoints: int = 1000, x_uppe
 def sample_times(trajectory: Trajectory, samples_per_interval: int = 10, rate: float = 1000.0) -> np.ndarray:
     """Times [s] at which a trajectory is checked densely, shape (n,), increasing.
 
-    Every controller tick ``k / rate`` and the end, plus, on each grid interval, equally spaced times
-    (from its start) so that it holds at least ``samples_per_interval`` samples.
+    Every controller tick ``k / rate``, every grid point and the end; then, on each grid interval that
+    holds fewer than ``samples_per_interval`` of those, equally spaced interior times to make up the
+    number. Each interval thus has at least ``samples_per_interval`` samples (its start included), and
+    no more than it needs when the ticks already cover it.
     """
     if not (isinstance(samples_per_interval, (int, np.integer)) and samples_per_interval >= 1):
         raise ValueError(f"samples_per_interval must be an integer >= 1, got {samples_per_interval!r}")
     if not (rate > 0 and math.isfinite(rate)):
         raise ValueError(f"rate must be a positive number of Hz, got {rate!r}")
     t_grid = trajectory.times
-    frac = np.arange(samples_per_interval) / samples_per_interval
-    return np.unique(np.r_[(t_grid[:-1, None] + np.diff(t_grid)[:, None] * frac).ravel(),
-                           np.arange(0.0, trajectory.duration, 1.0 / rate), trajectory.duration])
+    n_int = t_grid.size - 1
+    base = np.unique(np.r_[t_grid, np.arange(0.0, trajectory.duration, 1.0 / rate), trajectory.duration])
+
+    def count(t):
+        return np.bincount(np.clip(np.searchsorted(t_grid, t, side="right") - 1, 0, n_int - 1), minlength=n_int)
+
+    need = np.maximum(samples_per_interval - count(base[:-1]), 0)
+    if not need.any():
+        return base
+    rows = np.nonzero(need)[0]
+    k = need[rows]
+    # interior fractions (j + 1) / (k + 1), j < k, of each short interval, flattened
+    j = np.arange(k.sum()) - np.repeat(np.cumsum(k) - k, k)
+    extra = np.repeat(t_grid[rows], k) + np.repeat(np.diff(t_grid)[rows] / (k + 1), k) * (j + 1)
+    t = np.unique(np.r_[base, extra])
+    short = np.nonzero(count(t[:-1]) < samples_per_interval)[0]
+    if short.size:  # an extra time coincided with a tick: fill those intervals evenly as well
+        frac = np.arange(samples_per_interval) / samples_per_interval
+        t = np.unique(np.r_[t, (t_grid[short, None] + np.diff(t_grid)[short, None] * frac).ravel()])
+    return t
 
 
 def hazard_energy(robot, hazards, q, dq, mode, human_position=None):
@@ -273,13 +292,17 @@ def hazard_energy(robot, hazards, q, dq, mode, human_position=None):
     for m_h in sorted({h.human_mass for h in hazards}):
         cols = [k for k, h in enumerate(hazards) if h.human_mass == m_h]
         sites = list(dict.fromkeys(hazards[k].site for k in cols))
-        kin = robots.site_kinematics(robot, q, dq, sites=sites, mode=mode, human_mass=m_h,
-                                     human_position=human_position)
+        if mode == "fixed":
+            kin = robots.site_kinematics(robot, q, dq, sites=sites, mode=mode, human_mass=m_h,
+                                         human_position=human_position)
+            normal_speed, effective_mass = kin.normal_speed, kin.effective_mass
+        else:  # the same numbers without world placements (robots.site_energy)
+            normal_speed, effective_mass = robots.site_energy(robot, q, dq, sites=sites, mode=mode, human_mass=m_h)
         for k in cols:
-            j = kin.index(hazards[k].site)
-            speed[:, k] = np.maximum(kin.normal_speed[:, j], 0.0)
-            mass[:, k] = kin.effective_mass[:, j]
-            energy[:, k] = 0.5 * kin.reduced_mass[:, j] * speed[:, k] ** 2
+            j = sites.index(hazards[k].site)
+            speed[:, k] = np.maximum(normal_speed[:, j], 0.0)
+            mass[:, k] = effective_mass[:, j]
+            energy[:, k] = 0.5 * speed[:, k] ** 2 / (1.0 / mass[:, k] + 1.0 / m_h)
     return energy, speed, mass
 
 
@@ -339,7 +362,8 @@ def certify(robot, trajectory: Trajectory, hazards, mode: str = "worst", *, samp
             rate: float = 1000.0, settings: dict | None = None, human_position=None):
     """Exact dense check of a TOPP-RA timed trajectory against every hazard.
 
-    Samples: ``samples_per_interval`` per grid interval (equally spaced in time) and every ``1/rate`` s.
+    Samples: :func:`sample_times` (every ``1/rate`` s and at least ``samples_per_interval`` per grid
+    interval).
 
     Returns
     -------

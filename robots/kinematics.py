@@ -379,6 +379,163 @@ def site_kinematics(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst"
                           normal_speed=np.sum(u * v, axis=-1), effective_mass=mass)
 
 
+@lru_cache(maxsize=32)
+def _local_layout(robot: Robot, names: tuple):
+    """Per-robot constants for :func:`site_energy`, cached per (robot, sites).
+
+    Returns the sites' parent joints and, per group of sites with a k-dimensional admissible plane
+    (k = 2 for cylinder and edge sites, 3 for spheres), the group's site columns and, per parent joint,
+    the constant rows that turn that joint's LOCAL spatial Jacobian (6 x nv) into site quantities in
+    the parent joint frame: ``[e^T, (p x e)^T]`` for the plane basis vectors ``e`` (the point velocity
+    ``v = lin + ang x p`` projected on ``e``) and, for cylinder sites, the same for the link axis.
+    """
+    model = robot.model
+    sites = [robot.site(n) for n in names]
+    frames = [model.frames[robot.frame_id(s.frame)] for s in sites]
+    parents = tuple(sorted({f.parentJoint for f in frames}))
+    groups = []
+    for k in (2, 3):
+        cols = [i for i, s in enumerate(sites) if (s.axis is not None) == (k == 2)]
+        if not cols:
+            continue
+        per_parent = []
+        for slot, joint in enumerate(parents):
+            mine = [g for g, i in enumerate(cols) if frames[i].parentJoint == joint]  # positions in the group
+            if not mine:
+                continue
+            plane, along = [], []
+            for g in mine:
+                f, site = frames[cols[g]], sites[cols[g]]
+                p = f.placement.translation
+                if k == 2:
+                    a = f.placement.rotation @ site.axis
+                    E = _plane_basis(a[None])[0].T  # (2,3) rows e1, e2
+                    along.append(np.r_[a, np.cross(p, a)])
+                else:
+                    E = np.eye(3)
+                plane.extend(np.c_[E, np.cross(p, E)])
+            plane_cols = np.array([g * k + c for g in mine for c in range(k)])
+            per_parent.append((slot, np.array(mine), plane_cols, np.array(plane), np.array(along).reshape(-1, 6)))
+        groups.append((np.array(cols), k, tuple(per_parent)))
+    return parents, tuple(groups)
+
+
+def _local_arrays(robot: Robot, q: np.ndarray, parents: tuple):
+    """Per configuration: each parent joint's LOCAL spatial Jacobian (N, len(parents), 6, nv) and the
+    symmetric M^-1 (N, nv, nv), from one pinocchio pass per configuration shared by every site.
+
+    ``computeMinverse`` (the ABA-based inverse) fills ``data.oMi`` and the world joint Jacobian
+    ``data.J`` in its first forward pass (pinocchio ``algorithm/aba.hxx``, ComputeMinverseForwardStep1),
+    so ``getJointJacobian`` reads the Jacobians without a second kinematics pass;
+    ``tests/test_robots_kinematics.py`` checks the result against ``site_kinematics``."""
+    model, data = robot.model, robot.data
+    n_pts, nv = q.shape[0], model.nv
+    Jl = np.empty((n_pts, len(parents), 6, nv))
+    Minv = np.empty((n_pts, nv, nv))
+    minv, get, LOCAL = pin.computeMinverse, pin.getJointJacobian, pin.LOCAL
+    if nv == 1:  # pinocchio returns 1-d arrays for one dof
+        for k, qk in enumerate(q):
+            Minv[k] = minv(model, data, qk).reshape(1, 1)
+            for i, j in enumerate(parents):
+                Jl[k, i] = get(model, data, j, LOCAL).reshape(6, 1)
+    elif len(parents) == 1:
+        (j0,) = parents
+        for k, qk in enumerate(q):
+            Minv[k] = minv(model, data, qk)
+            Jl[k, 0] = get(model, data, j0, LOCAL)
+    elif len(parents) == 2:
+        j0, j1 = parents
+        for k, qk in enumerate(q):
+            Minv[k] = minv(model, data, qk)
+            Jk = Jl[k]
+            Jk[0] = get(model, data, j0, LOCAL)
+            Jk[1] = get(model, data, j1, LOCAL)
+    else:
+        slots = tuple(enumerate(parents))
+        for k, qk in enumerate(q):
+            Minv[k] = minv(model, data, qk)
+            Jk = Jl[k]
+            for i, j in slots:
+                Jk[i] = get(model, data, j, LOCAL)
+    iu, ju = np.triu_indices(nv, 1)
+    Minv[:, ju, iu] = Minv[:, iu, ju]  # computeMinverse fills the upper triangle only
+    return Jl, Minv
+
+
+def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", human_mass: float = math.inf):
+    """Normal speed and effective mass of sites along a joint path: what the transferable energy needs.
+
+    The same numbers as :func:`site_kinematics` (``normal_speed``, ``effective_mass``) for the
+    ``"worst"`` and ``"velocity"`` modes, which do not depend on where the robot is in the world: they
+    are computed in each site's parent-joint frame, where the admissible plane is constant, so no world
+    placement is formed. About twice as fast; the planner's hot path. For ``"fixed"`` directions, or to
+    get positions and directions, use :func:`site_kinematics`.
+
+    Parameters
+    ----------
+    robot : Robot
+    q_path, dq_ds : array_like, shape (N, nq)
+        Joint configurations [rad] and path tangents dq/ds [rad per unit of s] (or joint velocities
+        [rad/s], then the speeds are in m/s).
+    sites : sequence of str, optional
+        Site names; default all sites of the robot.
+    mode : {"worst", "velocity"}
+    human_mass : float
+        M_h [kg] used by ``"worst"``; ``inf`` (default) for a constrained contact.
+
+    Returns
+    -------
+    normal_speed : numpy.ndarray, shape (N, S)
+        u . J q' >= 0 [m per unit of s].
+    effective_mass : numpy.ndarray, shape (N, S)
+        m(u) [kg].
+    """
+    if mode not in ("worst", "velocity"):
+        raise ValueError(f"mode must be 'worst' or 'velocity' (use site_kinematics for 'fixed'), got {mode!r}")
+    human_mass = _checks.positive("human_mass", human_mass, allow_inf=True)
+    q = _checks.configurations(robot, q_path, "q_path")
+    dq = _checks.configurations(robot, dq_ds, "dq_ds")
+    if dq.shape != q.shape:
+        raise ValueError(f"dq_ds must have the shape of q_path {q.shape}, got {dq.shape}")
+    names = tuple(s.name for s in _site_list(robot, sites))
+    parents, groups = _local_layout(robot, names)
+    Jl, Minv = _local_arrays(robot, q, parents)
+    n_pts, nv = q.shape[0], robot.model.nv
+    normal_speed, mass = np.empty((n_pts, len(names))), np.empty((n_pts, len(names)))
+    for cols, k, per_parent in groups:
+        n_g = cols.size
+        Gt = np.empty((n_pts, nv, n_g * k))  # (J_site^T P) per site, columns site-major
+        axial = np.zeros((n_pts, n_g))  # speed along the link axis per unit s (cylinders)
+        for slot, mine, plane_cols, plane, along in per_parent:
+            Gt[:, :, plane_cols] = np.tensordot(Jl[:, slot], plane, axes=([1], [1]))  # one BLAS product
+            if along.size:
+                axial[:, mine] = np.einsum("nvr,nv->nr", np.tensordot(Jl[:, slot], along, axes=([1], [1])), dq)
+        b = np.einsum("nvr,nv->nr", Gt, dq).reshape(n_pts, n_g, k)  # P^T J q'
+        MGt = Minv @ Gt
+        if k == 2:  # B = P^T J M^-1 J^T P, symmetric 2x2 per site, from three column sums
+            diag = np.einsum("nvr,nvr->nr", Gt, MGt)
+            off = np.einsum("nvs,nvs->ns", Gt[:, :, 0::2], MGt[:, :, 1::2])
+            B = np.stack([np.stack([diag[:, 0::2], off], -1), np.stack([off, diag[:, 1::2]], -1)], -2)
+        else:
+            B = np.einsum("nvsi,nvsj->nsij", Gt.reshape(n_pts, nv, n_g, k), MGt.reshape(n_pts, nv, n_g, k))
+        bb = np.sum(b * b, axis=-1)
+        # no motion across the axis, relative to the site's speed (as site_kinematics)
+        degenerate = (bb <= _DEGENERATE * (bb + axial**2)) | (bb == 0)
+        if mode == "worst":
+            C = B + np.eye(k) / human_mass
+            w = _solve2(C, b) if k == 2 else _psd_solve(C, b)
+        else:
+            w = b.copy()
+        if degenerate.any():
+            w[degenerate] = _largest_mass_direction(B[degenerate])
+        w /= np.linalg.norm(w, axis=-1, keepdims=True)
+        normal_speed[:, cols] = np.abs(np.sum(w * b, axis=-1))  # w taken facing the motion
+        wBw = np.einsum("nsi,nsij,nsj->ns", w, B, w)
+        with np.errstate(divide="ignore"):
+            mass[:, cols] = 1.0 / wBw
+    return normal_speed, mass
+
+
 def effective_mass(robot: Robot, q, site, direction) -> float:
     """Effective mass [kg] of the robot at ``site`` along ``direction`` in configuration ``q``.
 

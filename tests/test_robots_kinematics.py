@@ -116,6 +116,8 @@ def test_effective_mass_one_link_closed_form():
     assert robots.effective_mass(robot, q, "tip", radial) > 1e12
     kin = robots.site_kinematics(robot, q[None], np.array([[1.0]]), mode="worst")
     assert kin.effective_mass[0, 0] == pytest.approx(m_p + I_a / L**2, rel=1e-12)
+    speed, mass = robots.site_energy(robot, q[None], np.array([[1.0]]), mode="worst")
+    assert mass[0, 0] == pytest.approx(m_p + I_a / L**2, rel=1e-12) and speed[0, 0] == pytest.approx(L)
     np.testing.assert_allclose(kin.velocity[0, 0], L * tangent, atol=1e-15)
     assert kin.normal_speed[0, 0] == pytest.approx(L)
 
@@ -147,17 +149,25 @@ def test_worst_transfers_at_least_the_velocity_energy(q, dq, human_mass):
 @settings(max_examples=25, deadline=None)
 @given(joint_angles, rates, site_names, st.sampled_from([math.inf, 4.4]))
 def test_worst_direction_is_the_maximum_over_the_plane(q, dq, site, human_mass):
-    """Brute force (test only): scan 3600 directions in the plane perpendicular to the axis."""
+    """Brute force (test only): scan 3600 directions in the plane perpendicular to the axis, then
+    rescan finely around the best one (near a singularity the maximum is a narrow peak)."""
     kin = robots.site_kinematics(ROBOT, q[None], dq[None], sites=[site], mode="worst", human_mass=human_mass)
     a, v = kin.axis[0, 0], kin.velocity[0, 0]
     e1 = np.cross(a, [0.3, 0.5, 0.8])
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(a, e1)
+
+    def energies(phi):
+        u = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2
+        mu = 1.0 / (1.0 / crba_mass(ROBOT, q, site, u) + 1.0 / human_mass)
+        return 0.5 * mu * (u @ v) ** 2
+
     phi = np.linspace(0, math.pi, 3600, endpoint=False)
-    u = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2
-    m = crba_mass(ROBOT, q, site, u)
-    mu = 1.0 / (1.0 / m + 1.0 / human_mass)
-    best = float(np.max(0.5 * mu * (u @ v) ** 2))
+    for _ in range(3):
+        e = energies(phi)
+        step = phi[1] - phi[0]
+        phi = phi[np.argmax(e)] + np.linspace(-step, step, 401)
+    best = float(max(np.max(e), np.max(energies(phi))))
     assert kin.energy[0, 0] >= best * (1 - 1e-9)
     assert kin.energy[0, 0] <= best * (1 + 1e-4) + 1e-12
     # the reported effective mass is the independent one along the reported direction
@@ -317,3 +327,55 @@ def test_stationary_site_falls_back_to_largest_mass_direction():
     phi = np.linspace(0, math.pi, 720)
     scan = np.max(crba_mass(ROBOT, q, "C", np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2))
     assert kin.effective_mass[0, 2] >= scan * (1 - 1e-9)
+
+
+def _energy_cases():
+    rng = np.random.default_rng(11)
+    q = rng.uniform(-3, 3, (40, 6))
+    dq = rng.uniform(-1, 1, (40, 6))
+    dq[0] = 0.0  # at rest
+    dq[1:7] = np.eye(6)  # one joint at a time: shoulder sites move along their own axis or not at all
+    return q, dq
+
+
+@pytest.mark.parametrize("mode", ["worst", "velocity"])
+@pytest.mark.parametrize("human_mass", [4.4, math.inf])
+def test_site_energy_matches_site_kinematics(mode, human_mass):
+    """The link-frame computation (no world placements) gives site_kinematics' speeds and masses, on
+    every sampled site of the UR5 (cylinders; one, two or more parent joints) plus a sphere site."""
+    robot = robots.add_site(SAMPLED, "tcp", "tool0", [0, 0, 0.05], vsensor.Sphere(0.02))
+    q, dq = _energy_cases()
+    kin = robots.site_kinematics(robot, q, dq, mode=mode, human_mass=human_mass)
+    speed, mass = robots.site_energy(robot, q, dq, mode=mode, human_mass=human_mass)
+    assert speed.shape == mass.shape == (40, len(robot.sites))
+    np.testing.assert_allclose(speed, kin.normal_speed, rtol=1e-9, atol=1e-12)
+    # where the site moves across its axis the direction, hence the mass, is defined: they agree
+    moving = kin.normal_speed > 1e-9
+    assert moving.sum() > 0.8 * moving.size
+    np.testing.assert_allclose(mass[moving], kin.effective_mass[moving], rtol=1e-8)
+    # elsewhere (at rest, or a point on a turning axis) both transfer no energy
+    reduced = 1.0 / (1.0 / mass + 1.0 / human_mass)
+    assert np.all(0.5 * reduced[~moving] * speed[~moving] ** 2 < 1e-16)
+    # a subset of the sites, in another order, gives the same columns
+    names = ["tcp", kin.sites[3], kin.sites[0]]
+    sub_speed, _ = robots.site_energy(robot, q, dq, sites=names, mode=mode, human_mass=human_mass)
+    np.testing.assert_allclose(sub_speed, speed[:, [kin.index(n) for n in names]], rtol=1e-12, atol=1e-15)
+
+
+def test_site_energy_of_the_paper_sites_matches_site_kinematics():
+    q, dq = _energy_cases()
+    kin = robots.site_kinematics(ROBOT, q, dq, human_mass=4.4)
+    speed, mass = robots.site_energy(ROBOT, q, dq, human_mass=4.4)
+    np.testing.assert_allclose(speed, kin.normal_speed, rtol=1e-9, atol=1e-12)
+    moving = kin.normal_speed > 1e-9
+    assert np.all(moving[7:])  # every random motion moves every paper site
+    np.testing.assert_allclose(mass[moving], kin.effective_mass[moving], rtol=1e-8)
+
+
+def test_site_energy_bad_input():
+    with pytest.raises(ValueError, match=r"mode must be 'worst' or 'velocity'.*got 'fixed'"):
+        robots.site_energy(ROBOT, np.zeros((2, 6)), np.zeros((2, 6)), mode="fixed")
+    with pytest.raises(ValueError, match=r"dq_ds must have the shape of q_path"):
+        robots.site_energy(ROBOT, np.zeros((3, 6)), np.zeros((2, 6)))
+    with pytest.raises(ValueError, match=r"human_mass"):
+        robots.site_energy(ROBOT, np.zeros((3, 6)), np.zeros((3, 6)), human_mass=-1.0)
