@@ -240,6 +240,189 @@ def test_body_region_lookup(name):
 
 
 def test_body_region_unknown_lists_available():
-    with pytest.raises(ValueError, match=r"kneecap.*available: forehead"):
+    with pytest.raises(ValueError, match=r"kneecap.*available: forehead, hand, chest, upper_arm"):
         regions.body_region("kneecap")
-    assert regions.available() == ("forehead",)
+    assert regions.available() == ("forehead", "hand", "chest", "upper_arm")
+
+
+# ----------------------------------------------------------------------------- hand, chest, upper arm
+# name -> (preset, ISO area, ISO region, Table A.3 M_h [kg], K [N/m], Table A.2 F [N], p_s [Pa], surface, h [m])
+# The numbers are typed here from ISO/TS 15066:2016 Annex A (Tables A.2, A.3), not read from vsensor.iso.
+ADDED = {
+    "hand": (regions.HAND, "back_of_hand_nondominant", "hands_and_fingers", 0.6, 75e3, 140.0, 190e4,
+             vs.Sphere(0.05), 0.006),
+    "chest": (regions.CHEST, "sternum", "chest", 40.0, 25e3, 140.0, 120e4, vs.Sphere(0.15), 0.017),
+    "upper_arm": (regions.UPPER_ARM, "deltoid_muscle", "upper_arms_and_elbow_joints", 3.0, 30e3, 150.0, 190e4,
+                  vs.Cylinder(0.05), 0.015),
+}
+
+
+def crossed_cylinders(d, mu, kind, h, rc, ra):
+    """Cylinder (R_c, axis y) across a limb cylinder (R_a, axis x): gap sag_c(x) + sag_a(y), nested quad."""
+    dens = (lambda e: nh_pressure(mu, e)) if kind == "F" else (lambda e: h * nh_energy_density(mu, e))
+    x_end = math.sqrt(2.0 * rc * d - d * d)
+
+    def inner(x):
+        b = d - sag(rc, x * x)
+        if b <= 0:
+            return 0.0
+        y_end = math.sqrt(2.0 * ra * b - b * b)
+        return quad(lambda y: dens(max(b - sag(ra, y * y), 0.0) / h), 0.0, y_end, epsabs=0.0, epsrel=1e-11,
+                    limit=100)[0]
+
+    return 4.0 * LAM * quad(inner, 0.0, x_end, epsabs=0.0, epsrel=1e-10, limit=200)[0]
+
+
+def added_force_energy(name, d, mu, kind):
+    _, _, _, _, _, _, _, surf, h = ADDED[name]
+    if isinstance(surf, vs.Sphere):
+        return cyl_on_sphere(d, mu, kind, h=h, rc=RC, rs=surf.radius)
+    return crossed_cylinders(d, mu, kind, h, RC, surf.radius)
+
+
+def scaled_calibration(surface, h, crossed, f_lim, k):
+    """The Annex A calibration by the neo-Hookean scaling argument (not by calibrate_to_iso's scan over mu).
+
+    F(d) = mu f(d) and W(d) = mu w(d), so at the force limit W = F_lim w(d_F)/f(d_F) whatever mu, and
+    mu = F_lim / f(d_F). The stiff root is the smallest d with F_lim w/f = F^2/(2K) (smaller d_F, larger
+    mu). Returns (mu, largest F_lim w/f over the law's range); mu is None when no calibration exists.
+    """
+    c1 = vs.Contact(vs.Cylinder(RC), surface, vs.Tissue(h, vs.NeoHookean(1.0)), crossed=crossed)
+    target = f_lim * f_lim / (2.0 * k)
+    g = lambda d: f_lim * float(c1.energy(d)) / float(c1.force(d)) - target
+    ds = h * np.linspace(0.01, 0.99, 99)
+    vals = f_lim * np.asarray(c1.energy(ds)) / np.asarray(c1.force(ds)) - target
+    most = float(vals.max()) + target
+    up = np.nonzero((vals[:-1] < 0) & (vals[1:] >= 0))[0]
+    if not up.size:
+        return None, most
+    d_f = brentq(g, ds[up[0]], ds[up[0] + 1], xtol=1e-16, rtol=1e-14)
+    return f_lim / float(c1.force(d_f)), most
+
+
+@pytest.fixture(scope="module")
+def added_mu():
+    out = {}
+    for name, (preset, _, _, _, k, f, _, surf, h) in ADDED.items():
+        out[name] = scaled_calibration(surf, h, preset.crossed, f, k)[0]
+    return out
+
+
+@pytest.mark.parametrize("name", list(ADDED))
+def test_added_preset_values(name):
+    preset, area, region, m_h, k, f, p, surf, h = ADDED[name]
+    assert preset is regions.body_region(name) is vs.body_region(name.replace("_", " ").upper())
+    assert preset.name == name and preset.iso_area == area
+    assert preset.human_mass == m_h  # Table A.3
+    rp = iso.region_params(region)
+    assert (rp.human_mass, rp.stiffness) == (m_h, k)
+    lim = preset.limits("quasi-static")
+    assert (lim.region, lim.force, lim.pressure) == (region, f, p)
+    assert (preset.limits("transient").force, preset.limits("transient").pressure) == (2 * f, 2 * p)
+    # the chosen area has the lowest Table A.2 pressure of its region (conservative)
+    assert p == min(iso.limits(a).pressure for a in iso.BODY_AREAS if iso.region_of(a) == region)
+    assert preset.surface == surf and preset.tissue.thickness == h
+    assert preset.crossed == (name == "upper_arm")
+    assert "Table A.3" in preset.source and "assumed" in preset.source
+    c = preset.contact(vs.Cylinder(RC))
+    assert c.crossed == preset.crossed and c.tissue == preset.tissue
+
+
+@pytest.mark.parametrize("name", list(ADDED))
+def test_added_calibration_rederived(name, added_mu):
+    """Stored mu = calibrated mu rounded up (within 2 %); with the calibrated mu the independently
+    integrated energy at the force limit is the Annex A energy F^2/(2K); the rounded-up (stiffer) preset
+    stores at most that."""
+    preset, _, _, _, k, f, _, _, _ = ADDED[name]
+    mu_cal, mu = added_mu[name], preset.tissue.law.mu
+    assert 0.98 * mu <= mu_cal <= mu
+    target = f * f / (2.0 * k)
+    d_f = brentq(lambda d: added_force_energy(name, d, mu_cal, "F") - f, 1e-7, 0.99 * preset.tissue.thickness,
+                 xtol=1e-15, rtol=1e-13)
+    assert added_force_energy(name, d_f, mu_cal, "W") == pytest.approx(target, rel=1e-5)
+    d_p = brentq(lambda d: added_force_energy(name, d, mu, "F") - f, 1e-7, 0.99 * preset.tissue.thickness,
+                 xtol=1e-15, rtol=1e-13)
+    w = added_force_energy(name, d_p, mu, "W")
+    assert 0.98 * target <= w <= target
+    b = vs.energy_budget(preset.contact(vs.Cylinder(RC)), f, preset.limits().pressure)
+    assert b.binding == "force" and b.energy == pytest.approx(w, rel=1e-6)
+
+
+@pytest.mark.parametrize("name, edge", [("hand", 0.0056), ("chest", 0.0166), ("upper_arm", 0.0148)])
+def test_added_thickness_is_at_the_calibration_edge(name, edge):
+    """The docstring's edge: 2 % below it no neo-Hookean law stores the Annex A energy at F_lim, 2 % above
+    it one does (and the shipped h is at most 1 mm above the edge)."""
+    preset, _, _, _, k, f, _, surf, h = ADDED[name]
+    target = f * f / (2.0 * k)
+    mu_lo, most_lo = scaled_calibration(surf, 0.98 * edge, preset.crossed, f, k)
+    mu_hi, most_hi = scaled_calibration(surf, 1.02 * edge, preset.crossed, f, k)
+    assert mu_lo is None and most_lo < target
+    assert mu_hi is not None and most_hi > target
+    assert edge < h <= edge + 0.001
+
+
+def test_calibrate_to_iso_crossed_matches_scaling(added_mu):
+    """The library calibration with crossed=True (the upper arm) agrees with the scaling argument."""
+    preset = regions.UPPER_ARM
+    mu = regions.calibrate_to_iso(vs.Cylinder(RC), preset.surface, preset.tissue.thickness, "upper_arm",
+                                  crossed=True)
+    assert mu == pytest.approx(added_mu["upper_arm"], rel=1e-6)
+
+
+@pytest.mark.parametrize("name, thicker", [("hand", 0.008), ("chest", 0.025), ("upper_arm", 0.022)])
+def test_thinner_is_conservative(name, thicker, added_mu):
+    """Recalibrated for a thicker layer, the transient energy budget is larger than the shipped one
+    (the values quoted in the module docstring)."""
+    preset, _, _, _, k, f, _, surf, h = ADDED[name]
+    mu_thick = scaled_calibration(surf, thicker, preset.crossed, f, k)[0]
+    lim = preset.limits("transient")
+
+    def budget(hh, mu):
+        c = vs.Contact(vs.Cylinder(RC), surf, vs.Tissue(hh, vs.NeoHookean(mu)), crossed=preset.crossed)
+        return vs.energy_budget(c, lim.force, lim.pressure).energy
+
+    quoted = {"hand": (0.283, 0.322), "chest": (0.800, 0.977), "upper_arm": (0.752, 0.934)}[name]
+    e_thin, e_thick = budget(h, added_mu[name]), budget(thicker, mu_thick)
+    assert e_thin < e_thick
+    assert (e_thin, e_thick) == pytest.approx(quoted, abs=1.5e-3)
+
+
+@pytest.mark.parametrize("name", list(ADDED))
+def test_added_transient_budget_below_annex_a_linear(name):
+    """At 2 F the stiffening tissue stores less than the linear spring's (2F)^2/(2K): the Annex A linear
+    model allows the higher speed for transient contact."""
+    preset, _, _, _, k, f, _, _, _ = ADDED[name]
+    lim = preset.limits("transient")
+    b = vs.energy_budget(preset.contact(vs.Cylinder(RC)), lim.force, lim.pressure)
+    assert b.binding == "force"
+    assert 0.5 * (2 * f) ** 2 / (2 * k) < b.energy < (2 * f) ** 2 / (2 * k)
+
+
+@pytest.mark.parametrize("name", list(ADDED))
+def test_added_presets_through_the_planner(name):
+    """SafetySpec(body_region=name, contact="transient") resolves to Table A.3 masses and transient limits,
+    and a retime on the paper path is certified with a site at its limit."""
+    import robots
+    from planner import SafetySpec, certify, resolve, retime
+
+    preset, _, _, m_h, _, f, p, _, _ = ADDED[name]
+    robot = robots.ur5()
+    spec = SafetySpec(sites=["A", "B", "C"], body_region=name, contact="transient")
+    hazards = resolve(spec, robot)
+    assert [h.site for h in hazards] == ["A", "B", "C"]
+    for h in hazards:
+        assert h.region is preset and h.human_mass == m_h
+        assert (h.force_limit, h.pressure_limit) == (2 * f, 2 * p)
+        assert h.energy_budget == pytest.approx(vs.energy_budget(h.contact, 2 * f, 2 * p).energy, rel=1e-12)
+    q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
+    q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
+    res = retime(robot, robots.cartesian_line(robot, q0, q1, n=30).q, spec, gridpoints=100)
+    assert res.certificate.passed
+    worst = max(max(r.force_ratio, r.pressure_ratio) for r in res.certificate.hazards)
+    assert worst <= 1.0
+    kin_cert, _ = certify(robot, res.kinematic_trajectory, hazards)
+    if kin_cert.passed:  # safety never binds: the retime is the kinematic optimum
+        assert res.duration == pytest.approx(res.kinematic_duration, rel=1e-9)
+    else:  # it binds: slower than kinematic, and some site touches its limit
+        assert res.duration > res.kinematic_duration
+        assert worst > 0.95
