@@ -335,6 +335,11 @@ def check_samples(robot, hazards, t, q, qd, gamma, mode: str = "worst", human_po
         Per sample, the largest ``E / E*`` over the hazards whose limits it exceeds (0 where none).
     """
     energy, speed, mass = hazard_energy(robot, hazards, q, qd, mode, human_position)
+    return _check(hazards, t, gamma, energy, speed, mass)
+
+
+def _check(hazards, t, gamma, energy, speed, mass):
+    """:func:`check_samples` from the per-sample energies, normal speeds and effective masses (n, H)."""
     reports, energy_ratio = [], np.zeros(t.size)
     for k, h in enumerate(hazards):
         r = vs.peak(h.contact, mass[:, k], h.human_mass, speed[:, k])
@@ -359,7 +364,7 @@ def certificate_settings(hazards, mode, **extra) -> dict:
 
 
 def certify(robot, trajectory: Trajectory, hazards, mode: str = "worst", *, samples_per_interval: int = 10,
-            rate: float = 1000.0, settings: dict | None = None, human_position=None):
+            rate: float = 1000.0, settings: dict | None = None, human_position=None, grid_kinematics=None):
     """Exact dense check of a TOPP-RA timed trajectory against every hazard.
 
     Samples: :func:`sample_times` (every ``1/rate`` s and at least ``samples_per_interval`` per grid
@@ -371,13 +376,34 @@ def certify(robot, trajectory: Trajectory, hazards, mode: str = "worst", *, samp
     violations : ndarray (k, 2)
         Grid intervals containing a sample over a limit, with the factor by which that interval's
         energy must shrink: rows of (interval index, worst E/E*).
+
+    Other parameters
+    ----------------
+    grid_kinematics : tuple of two ndarray (N, H), optional
+        Normal speed per unit ``sdot`` and effective mass [kg] of every hazard at the trajectory's N grid
+        points (:func:`hazard_energy` with ``dq/ds``), when the caller has them: the grid samples then
+        reuse them instead of evaluating the robot model again.
     """
     t_grid = trajectory.times
     t = sample_times(trajectory, samples_per_interval, rate)
     s, sd, _ = trajectory.path_state(t)
-    q, qd = trajectory.path(s), trajectory.path(s, 1) * sd[:, None]
     s0, s1 = trajectory.gridpoints[0], trajectory.gridpoints[-1]
-    reports, energy_ratio = check_samples(robot, hazards, t, q, qd, (s - s0) / (s1 - s0), mode, human_position)
+    gamma = (s - s0) / (s1 - s0)
+    if grid_kinematics is None:
+        q, qd = trajectory.path(s), trajectory.path(s, 1) * sd[:, None]
+        reports, energy_ratio = check_samples(robot, hazards, t, q, qd, gamma, mode, human_position)
+    else:
+        unit_speed, grid_mass = grid_kinematics
+        at_grid = np.searchsorted(t, t_grid)  # sample_times holds every grid time exactly
+        rest = np.ones(t.size, dtype=bool)
+        rest[at_grid] = False
+        speed, mass = np.empty((t.size, len(hazards))), np.empty((t.size, len(hazards)))
+        speed[at_grid], mass[at_grid] = unit_speed * trajectory.sdot[:, None], grid_mass
+        q, qd = trajectory.path(s[rest]), trajectory.path(s[rest], 1) * sd[rest, None]
+        _, speed[rest], mass[rest] = hazard_energy(robot, hazards, q, qd, mode, human_position)
+        human_mass = np.array([h.human_mass for h in hazards])
+        energy = 0.5 * speed**2 / (1.0 / mass + 1.0 / human_mass)
+        reports, energy_ratio = _check(hazards, t, gamma, energy, speed, mass)
     interval = np.clip(np.searchsorted(trajectory.gridpoints, s, side="right") - 1, 0, t_grid.size - 2)
     worst_energy_ratio = np.zeros(t_grid.size - 1)
     np.maximum.at(worst_energy_ratio, interval, energy_ratio)
@@ -440,7 +466,7 @@ def retime(robot, waypoints, spec: SafetySpec, *, times=None, gridpoints: int = 
     kinematic_trajectory = Trajectory.from_sdot(path, grid, sd_kin)
 
     q, dq = path(grid), path(grid, 1)
-    energy, _, _ = hazard_energy(robot, hazards, q, dq, spec.mode, spec.human_position)
+    energy, unit_speed, grid_mass = hazard_energy(robot, hazards, q, dq, spec.mode, spec.human_position)
     budget = np.array([h.energy_budget for h in hazards])
     with np.errstate(divide="ignore"):
         per_hazard = (1.0 - MARGIN) * budget[None, :] / energy
@@ -464,7 +490,7 @@ def retime(robot, waypoints, spec: SafetySpec, *, times=None, gridpoints: int = 
         trajectory = Trajectory.from_sdot(path, grid, sd)
         cert, violations = certify(robot, trajectory, hazards, spec.mode,
                                    samples_per_interval=samples_per_interval, rate=rate,
-                                   human_position=spec.human_position,
+                                   human_position=spec.human_position, grid_kinematics=(unit_speed, grid_mass),
                                    settings={"contact": spec.contact, "limits": spec.limit_set, "robot": robot.name,
                                              "human_position_m": spec.human_position})
         if cert.passed:

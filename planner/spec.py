@@ -126,6 +126,12 @@ def _contact(region: vs.BodyRegion, impactor) -> vs.Contact:
     return region.contact(impactor)
 
 
+@lru_cache(maxsize=256)
+def _energy_budget(contact: vs.Contact, force_limit: float, pressure_limit: float) -> float:
+    """E* [J] of a contact under a limit pair, computed once (contacts are immutable and cached above)."""
+    return float(vs.energy_budget(contact, force_limit, pressure_limit).energy)
+
+
 def resolve(spec: SafetySpec, robot) -> tuple[Hazard, ...]:
     """All (site, region) hazards of ``spec`` on ``robot``; raises ``ValueError`` on any bad choice."""
     site_names = spec.sites if spec.sites is not None else tuple(robot.sites)
@@ -151,6 +157,6 @@ def resolve(spec: SafetySpec, robot) -> tuple[Hazard, ...]:
             else:
                 human_mass = math.inf
             contact = _contact(region, site.impactor)
-            budget = vs.energy_budget(contact, lim.force, lim.pressure)
-            hazards.append(Hazard(name, region, contact, human_mass, lim.force, lim.pressure, float(budget.energy)))
+            budget = _energy_budget(contact, lim.force, lim.pressure)
+            hazards.append(Hazard(name, region, contact, human_mass, lim.force, lim.pressure, budget))
     return tuple(hazards)

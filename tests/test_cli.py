@@ -117,18 +117,24 @@ def test_limits_csv_plot_markdown(work, capsys):
             *PAPER, "--plot", d / "limits.png", script=True)
     assert p.returncode == 0, p.stderr
     rows = list(csv.DictReader(p.stdout.splitlines()))
-    assert len(rows) == 10
-    region = vs.regions.FOREHEAD
+    names = vs.regions.available()  # the default is every preset region
+    assert sorted({r["body_region"] for r in rows}) == sorted(names) and len(rows) == 10 * len(names)
     for r in rows:
+        region = vs.regions.body_region(r["body_region"])
+        lim = region.limits("quasi-static")
         imp = vs.Cylinder(0.0375) if r["impactor"].startswith("cylinder") else vs.Sphere(0.01)
-        want = vs.max_safe_speed(region.contact(imp), float(r["robot_mass_kg"]), 4.4, 130.0, 1.3e6)
+        want = vs.max_safe_speed(region.contact(imp), float(r["robot_mass_kg"]), region.human_mass, lim.force,
+                                 lim.pressure)
         assert float(r["max_safe_speed_m_per_s"]) == pytest.approx(float(want), rel=1e-8)
+        if r["body_region"] == "forehead":  # the paper's case, in numbers
+            assert (region.human_mass, lim.force, lim.pressure) == (4.4, 130.0, 1.3e6)
     with open(d / "limits.png", "rb") as fh:
         assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
     assert cli.main(["limits", "--format", "markdown", "--masses", "3", "--out", str(d / "limits.md")]) == 0
     text = (d / "limits.md").read_text()
     assert text.startswith("| body region") and "max safe speed [mm/s]" in text
-    want = 1e3 * vs.max_safe_speed(region.contact(vs.Cylinder(0.0375)), 3.0, math.inf, 130.0, 1.3e6)
+    forehead = vs.regions.FOREHEAD
+    want = 1e3 * vs.max_safe_speed(forehead.contact(vs.Cylinder(0.0375)), 3.0, math.inf, 130.0, 1.3e6)
     assert f"| {want:.1f} |" in text
 
 
