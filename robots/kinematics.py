@@ -384,28 +384,32 @@ def _local_layout(robot: Robot, names: tuple):
     """Per-robot constants for :func:`site_energy`, cached per (robot, sites).
 
     Returns the sites' parent joints and, per group of sites with a k-dimensional admissible plane
-    (k = 2 for cylinder and edge sites, 3 for spheres), the group's site columns and, per parent joint,
-    the constant rows that turn that joint's LOCAL spatial Jacobian (6 x nv) into site quantities in
-    the parent joint frame: ``[e^T, (p x e)^T]`` for the plane basis vectors ``e`` (the point velocity
-    ``v = lin + ang x p`` projected on ``e``) and, for cylinder sites, the same for the link axis.
+    (k = 2 for cylinder and edge sites, 3 for spheres), the group's site columns (ordered by parent
+    joint) and, per parent joint, the block of those sites it carries with the constant rows that turn
+    the joint's LOCAL spatial Jacobian (6 x nv) into site quantities in the parent joint frame:
+    ``[e^T, (p x e)^T]`` for the plane basis vectors ``e`` (the point velocity ``v = lin + ang x p``
+    projected on ``e``), then, for cylinder sites, the same for the link axis.
     """
     model = robot.model
     sites = [robot.site(n) for n in names]
     frames = [model.frames[robot.frame_id(s.frame)] for s in sites]
     parents = tuple(sorted({f.parentJoint for f in frames}))
+    slot_of = {j: i for i, j in enumerate(parents)}
     groups = []
     for k in (2, 3):
-        cols = [i for i, s in enumerate(sites) if (s.axis is not None) == (k == 2)]
+        # the group's sites, ordered by parent joint so that each joint's rows form one block
+        cols = sorted((i for i, s in enumerate(sites) if (s.axis is not None) == (k == 2)),
+                      key=lambda i: (slot_of[frames[i].parentJoint], i))
         if not cols:
             continue
-        per_parent = []
+        blocks, start = [], 0
         for slot, joint in enumerate(parents):
-            mine = [g for g, i in enumerate(cols) if frames[i].parentJoint == joint]  # positions in the group
+            mine = [i for i in cols if frames[i].parentJoint == joint]
             if not mine:
                 continue
             plane, along = [], []
-            for g in mine:
-                f, site = frames[cols[g]], sites[cols[g]]
+            for i in mine:
+                f, site = frames[i], sites[i]
                 p = f.placement.translation
                 if k == 2:
                     a = f.placement.rotation @ site.axis
@@ -414,14 +418,15 @@ def _local_layout(robot: Robot, names: tuple):
                 else:
                     E = np.eye(3)
                 plane.extend(np.c_[E, np.cross(p, E)])
-            plane_cols = np.array([g * k + c for g in mine for c in range(k)])
-            per_parent.append((slot, np.array(mine), plane_cols, np.array(plane), np.array(along).reshape(-1, 6)))
-        groups.append((np.array(cols), k, tuple(per_parent)))
+            rows = np.array(plane + along)  # (n k + n_axis, 6): plane rows first
+            blocks.append((slot, start, start + len(mine), rows))
+            start += len(mine)
+        groups.append((np.array(cols), k, tuple(blocks)))
     return parents, tuple(groups)
 
 
 def _local_arrays(robot: Robot, q: np.ndarray, parents: tuple):
-    """Per configuration: each parent joint's LOCAL spatial Jacobian (N, len(parents), 6, nv) and the
+    """Per configuration: each parent joint's LOCAL spatial Jacobian (len(parents), N, 6, nv) and the
     symmetric M^-1 (N, nv, nv), from one pinocchio pass per configuration shared by every site.
 
     ``computeMinverse`` (the ABA-based inverse) fills ``data.oMi`` and the world joint Jacobian
@@ -430,36 +435,84 @@ def _local_arrays(robot: Robot, q: np.ndarray, parents: tuple):
     ``tests/test_robots_kinematics.py`` checks the result against ``site_kinematics``."""
     model, data = robot.model, robot.data
     n_pts, nv = q.shape[0], model.nv
-    Jl = np.empty((n_pts, len(parents), 6, nv))
+    Jl = np.empty((len(parents), n_pts, 6, nv))
     Minv = np.empty((n_pts, nv, nv))
     minv, get, LOCAL = pin.computeMinverse, pin.getJointJacobian, pin.LOCAL
     if nv == 1:  # pinocchio returns 1-d arrays for one dof
         for k, qk in enumerate(q):
             Minv[k] = minv(model, data, qk).reshape(1, 1)
             for i, j in enumerate(parents):
-                Jl[k, i] = get(model, data, j, LOCAL).reshape(6, 1)
+                Jl[i, k] = get(model, data, j, LOCAL).reshape(6, 1)
     elif len(parents) == 1:
-        (j0,) = parents
+        (j0,), (J0,) = parents, Jl
         for k, qk in enumerate(q):
             Minv[k] = minv(model, data, qk)
-            Jl[k, 0] = get(model, data, j0, LOCAL)
+            J0[k] = get(model, data, j0, LOCAL)
     elif len(parents) == 2:
-        j0, j1 = parents
+        (j0, j1), (J0, J1) = parents, Jl
         for k, qk in enumerate(q):
             Minv[k] = minv(model, data, qk)
-            Jk = Jl[k]
-            Jk[0] = get(model, data, j0, LOCAL)
-            Jk[1] = get(model, data, j1, LOCAL)
+            J0[k] = get(model, data, j0, LOCAL)
+            J1[k] = get(model, data, j1, LOCAL)
     else:
-        slots = tuple(enumerate(parents))
+        slots = tuple(zip(parents, Jl))
         for k, qk in enumerate(q):
             Minv[k] = minv(model, data, qk)
-            Jk = Jl[k]
-            for i, j in slots:
-                Jk[i] = get(model, data, j, LOCAL)
+            for j, Ji in slots:
+                Ji[k] = get(model, data, j, LOCAL)
     iu, ju = np.triu_indices(nv, 1)
     Minv[:, ju, iu] = Minv[:, iu, ju]  # computeMinverse fills the upper triangle only
     return Jl, Minv
+
+
+def _plane_energy(G, A, dq, Minv, k, mode, human_mass):
+    """Normal speed and effective mass (N, n) of n sites from their plane Jacobians ``G = P^T J``
+    (N, n k, nv, rows site-major) and, for cylinders, axis Jacobians ``A = a^T J`` (N, n, nv)."""
+    n_pts, nv = dq.shape
+    n = G.shape[1] // k
+    b = (G @ dq[:, :, None]).reshape(n_pts, n, k)  # P^T J q'
+    GM = (G @ Minv).reshape(n_pts, n, k, nv)
+    Gs = G.reshape(n_pts, n, k, nv)
+    bb = np.sum(b * b, axis=-1)
+    if k == 3:  # spheres: any direction; B is 3x3
+        B = np.einsum("nsiv,nsjv->nsij", GM, Gs)
+        w = _psd_solve(B + np.eye(3) / human_mass, b) if mode == "worst" else b.copy()
+        degenerate = bb == 0
+        if degenerate.any():
+            w[degenerate] = _largest_mass_direction(B[degenerate])
+        w /= np.linalg.norm(w, axis=-1, keepdims=True)
+        wBw = np.einsum("nsi,nsij,nsj->ns", w, B, w)
+        with np.errstate(divide="ignore"):
+            return np.abs(np.sum(w * b, axis=-1)), 1.0 / wBw
+    # B = P^T J M^-1 J^T P (symmetric 2x2) and C = B + I/M_h, by components
+    B00 = np.einsum("nsv,nsv->ns", GM[:, :, 0], Gs[:, :, 0])
+    B01 = np.einsum("nsv,nsv->ns", GM[:, :, 0], Gs[:, :, 1])
+    B11 = np.einsum("nsv,nsv->ns", GM[:, :, 1], Gs[:, :, 1])
+    b0, b1 = b[..., 0], b[..., 1]
+    axial = (A @ dq[:, :, None])[..., 0]
+    # no motion across the axis, relative to the site's speed (as site_kinematics)
+    degenerate = (bb <= _DEGENERATE * (bb + axial**2)) | (bb == 0)
+    special = degenerate.copy()
+    if mode == "worst":
+        c = 1.0 / human_mass
+        c00, c11 = B00 + c, B11 + c
+        det = c00 * c11 - B01 * B01
+        special |= ~(det > 1e-12 * (c00 + c11) ** 2)  # singular C: minimum-norm solve below
+        w0, w1 = c11 * b0 - B01 * b1, c00 * b1 - B01 * b0  # det * C^-1 b (det > 0)
+    else:
+        w0, w1 = b0.copy(), b1.copy()
+    if special.any():
+        Bs = np.stack([np.stack([B00[special], B01[special]], -1), np.stack([B01[special], B11[special]], -1)], -2)
+        ws = _psd_solve(Bs + np.eye(2) / human_mass, b[special]) if mode == "worst" else b[special]
+        deg = degenerate[special]
+        if deg.any():
+            ws[deg] = _largest_mass_direction(Bs[deg])
+        w0[special], w1[special] = ws[:, 0], ws[:, 1]
+    norm = np.hypot(w0, w1)
+    w0, w1 = w0 / norm, w1 / norm
+    wBw = w0 * w0 * B00 + 2.0 * w0 * w1 * B01 + w1 * w1 * B11
+    with np.errstate(divide="ignore"):
+        return np.abs(w0 * b0 + w1 * b1), 1.0 / wBw  # w faces the motion: |u . v|
 
 
 def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", human_mass: float = math.inf):
@@ -502,37 +555,12 @@ def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", hu
     Jl, Minv = _local_arrays(robot, q, parents)
     n_pts, nv = q.shape[0], robot.model.nv
     normal_speed, mass = np.empty((n_pts, len(names))), np.empty((n_pts, len(names)))
-    for cols, k, per_parent in groups:
-        n_g = cols.size
-        Gt = np.empty((n_pts, nv, n_g * k))  # (J_site^T P) per site, columns site-major
-        axial = np.zeros((n_pts, n_g))  # speed along the link axis per unit s (cylinders)
-        for slot, mine, plane_cols, plane, along in per_parent:
-            Gt[:, :, plane_cols] = np.tensordot(Jl[:, slot], plane, axes=([1], [1]))  # one BLAS product
-            if along.size:
-                axial[:, mine] = np.einsum("nvr,nv->nr", np.tensordot(Jl[:, slot], along, axes=([1], [1])), dq)
-        b = np.einsum("nvr,nv->nr", Gt, dq).reshape(n_pts, n_g, k)  # P^T J q'
-        MGt = Minv @ Gt
-        if k == 2:  # B = P^T J M^-1 J^T P, symmetric 2x2 per site, from three column sums
-            diag = np.einsum("nvr,nvr->nr", Gt, MGt)
-            off = np.einsum("nvs,nvs->ns", Gt[:, :, 0::2], MGt[:, :, 1::2])
-            B = np.stack([np.stack([diag[:, 0::2], off], -1), np.stack([off, diag[:, 1::2]], -1)], -2)
-        else:
-            B = np.einsum("nvsi,nvsj->nsij", Gt.reshape(n_pts, nv, n_g, k), MGt.reshape(n_pts, nv, n_g, k))
-        bb = np.sum(b * b, axis=-1)
-        # no motion across the axis, relative to the site's speed (as site_kinematics)
-        degenerate = (bb <= _DEGENERATE * (bb + axial**2)) | (bb == 0)
-        if mode == "worst":
-            C = B + np.eye(k) / human_mass
-            w = _solve2(C, b) if k == 2 else _psd_solve(C, b)
-        else:
-            w = b.copy()
-        if degenerate.any():
-            w[degenerate] = _largest_mass_direction(B[degenerate])
-        w /= np.linalg.norm(w, axis=-1, keepdims=True)
-        normal_speed[:, cols] = np.abs(np.sum(w * b, axis=-1))  # w taken facing the motion
-        wBw = np.einsum("nsi,nsij,nsj->ns", w, B, w)
-        with np.errstate(divide="ignore"):
-            mass[:, cols] = 1.0 / wBw
+    for cols, k, blocks in groups:
+        for slot, start, stop, rows in blocks:
+            out = rows @ Jl[slot]  # (N, rows, nv): one product per parent joint for all the sites it carries
+            n = stop - start
+            speed_b, mass_b = _plane_energy(out[:, :n * k], out[:, n * k:], dq, Minv, k, mode, human_mass)
+            normal_speed[:, cols[start:stop]], mass[:, cols[start:stop]] = speed_b, mass_b
     return normal_speed, mass
 
 
