@@ -292,6 +292,16 @@ def _choose(P, G, Minv, v, mode, human_mass, target):
     return u, w, B
 
 
+def _path_inputs(robot: Robot, q_path, dq_ds, human_mass):
+    """Checked (human_mass, q (N, nq), dq (N, nq)) of the path functions."""
+    human_mass = _checks.positive("human_mass", human_mass, allow_inf=True)
+    q = _checks.configurations(robot, q_path, "q_path")
+    dq = _checks.configurations(robot, dq_ds, "dq_ds")
+    if dq.shape != q.shape:
+        raise ValueError(f"dq_ds must have the shape of q_path {q.shape}, got {dq.shape}")
+    return human_mass, q, dq
+
+
 def site_kinematics(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", human_mass: float = math.inf,
                     direction=None, human_position=None) -> SiteKinematics:
     """Positions, velocities, collision directions and effective masses of sites along a joint path.
@@ -323,11 +333,7 @@ def site_kinematics(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst"
     """
     if mode not in MODES:
         raise ValueError(f"mode must be one of {', '.join(map(repr, MODES))}, got {mode!r}")
-    human_mass = _checks.positive("human_mass", human_mass, allow_inf=True)
-    q = _checks.configurations(robot, q_path, "q_path")
-    dq = _checks.configurations(robot, dq_ds, "dq_ds")
-    if dq.shape != q.shape:
-        raise ValueError(f"dq_ds must have the shape of q_path {q.shape}, got {dq.shape}")
+    human_mass, q, dq = _path_inputs(robot, q_path, dq_ds, human_mass)
     site_objs = _site_list(robot, sites)
     n_pts, n_sites = q.shape[0], len(site_objs)
     target = None
@@ -545,11 +551,7 @@ def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", hu
     """
     if mode not in ("worst", "velocity"):
         raise ValueError(f"mode must be 'worst' or 'velocity' (use site_kinematics for 'fixed'), got {mode!r}")
-    human_mass = _checks.positive("human_mass", human_mass, allow_inf=True)
-    q = _checks.configurations(robot, q_path, "q_path")
-    dq = _checks.configurations(robot, dq_ds, "dq_ds")
-    if dq.shape != q.shape:
-        raise ValueError(f"dq_ds must have the shape of q_path {q.shape}, got {dq.shape}")
+    human_mass, q, dq = _path_inputs(robot, q_path, dq_ds, human_mass)
     names = tuple(s.name for s in _site_list(robot, sites))
     parents, groups = _local_layout(robot, names)
     Jl, Minv = _local_arrays(robot, q, parents)
