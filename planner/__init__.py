@@ -5,6 +5,7 @@
 ...                                              contact="transient", limits="quasi-static"))
 """
 
+from . import ssm
 from .reference import ReferenceResult, time_optimal_reference
 from .retime import (Certificate, HazardReport, RetimeResult, certificate_settings, certify, check_samples,
                      hazard_energy, retime, sample_times, time_optimal)
@@ -13,4 +14,4 @@ from .trajectory import Trajectory, as_path
 
 __all__ = ["Certificate", "HazardReport", "ReferenceResult", "RetimeResult", "SafetySpec", "Trajectory", "as_path",
            "certificate_settings", "certify", "check_samples", "hazard_energy", "resolve", "retime", "sample_times",
-           "time_optimal", "time_optimal_reference"]
+           "ssm", "time_optimal", "time_optimal_reference"]
