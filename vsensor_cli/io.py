@@ -382,3 +382,78 @@ def write_trajectory(path, joint_names, t, q, qd, qdd):
                           "joint_names": names, "points": pts})
     else:
         raise ValueError(f"--out {path!r}: unknown trajectory format {ext or '(no extension)'!r}; use .csv or .json")
+
+
+# ------------------------------------------------------------------------------- human-point tracks
+
+@dataclass(frozen=True)
+class HumanTrack:
+    """Measured points of a person over time (``vsensor replay``).
+
+    Attributes
+    ----------
+    source : str
+    t : ndarray (F,)
+        Frame times [s], strictly increasing.
+    points : ndarray (F, P, 3)
+        World positions [m] of the P tracked points in each frame.
+    """
+
+    source: str
+    t: np.ndarray
+    points: np.ndarray
+
+    def at(self, t):
+        """Points (P, 3) seen at time ``t`` [s]: the latest frame at or before ``t`` (the first before it)."""
+        i = max(int(np.searchsorted(self.t, t, side="right")) - 1, 0)
+        return self.points[i]
+
+
+def read_human_track(path) -> HumanTrack:
+    """Read a human-point track CSV: one row per frame, ``t`` [s] then ``x, y, z`` [m] of each point.
+
+    A header row (any non-numeric first row, e.g. ``t,x0,y0,z0,x1,y1,z1``) is optional; lines starting
+    with ``#`` and blank lines are skipped. Every row has ``1 + 3 P`` values (the same P), all finite;
+    times strictly increasing.
+    """
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise ValueError(f"file not found: {path!r}")
+    if os.path.isdir(path):
+        raise ValueError(f"{path!r} is a folder, not a human-track file")
+    with open(path, encoding="utf-8-sig") as fh:
+        text = fh.read()
+    rows = [(k + 1, row) for k, row in enumerate(csv.reader(io.StringIO(text)))
+            if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")]
+    if not rows:
+        raise ValueError(f"{path}: no data rows")
+    if not all(_is_number(c) for c in rows[0][1]):
+        rows = rows[1:]
+        if not rows:
+            raise ValueError(f"{path}: a header but no data rows")
+    width = len(rows[0][1])
+    if width < 4 or (width - 1) % 3:
+        raise ValueError(f"{path}: line {rows[0][0]} has {width} values; expected t followed by x, y, z per point "
+                         f"(1 + 3 P values)")
+    data = np.empty((len(rows), width))
+    for i, (line, row) in enumerate(rows):
+        if len(row) != width:
+            raise ValueError(f"{path}: line {line} has {len(row)} values, expected {width} (as the first row)")
+        for j, cell in enumerate(row):
+            try:
+                v = float(cell)
+            except ValueError:
+                raise ValueError(f"{path}: line {line}, column {j + 1}: {cell.strip()!r} is not a number") from None
+            if not math.isfinite(v):
+                raise ValueError(f"{path}: line {line}, column {j + 1}: value {cell.strip()!r} is not a finite number")
+            data[i, j] = v
+    t = data[:, 0]
+    if np.any(t < 0):
+        i = int(np.argmax(t < 0))
+        raise ValueError(f"{path}: time must be >= 0 [s], got {float(t[i])!r} (frame {i + 1})")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        i = int(np.argmax(dt <= 0))
+        raise ValueError(f"{path}: time must be strictly increasing, got {float(t[i])!r} then {float(t[i + 1])!r} "
+                         f"(frames {i + 1} and {i + 2})")
+    return HumanTrack(path, t, data[:, 1:].reshape(len(rows), -1, 3))

@@ -1,4 +1,4 @@
-"""The ``vsensor`` command line: peak, limits, retime, check, report.
+"""The ``vsensor`` command line: peak, limits, retime, check, report, replay.
 
 Units are SI inside; the tables also show N/cm^2 and mm. Bad input gives one line
 ``vsensor: error: ...`` on stderr and exit status 2; ``vsensor check`` exits 1 when the trajectory
@@ -650,6 +650,122 @@ def cmd_check(args):
     return 1
 
 
+SEPARATION_OPTIONS = (("human_speed", "--human-speed", "M_PER_S", "human approach speed v_h [m/s] (default 1.6, ISO 13855)"),
+                      ("reaction_time", "--reaction-time", "S", "reaction time T_r [s] (default 0.7, assumed)"),
+                      ("deceleration", "--deceleration", "M_PER_S2", "braking deceleration a [m/s^2], > 0 "
+                                                                    "(default 1.0, assumed)"),
+                      ("intrusion_distance", "--intrusion-distance", "M", "intrusion distance C [m] (default 1.2, "
+                                                                          "ISO 13855 at H = 0)"),
+                      ("sensor_uncertainty", "--sensor-uncertainty", "M", "Z_d [m] (default 0.1, assumed)"),
+                      ("robot_uncertainty", "--robot-uncertainty", "M", "Z_r [m] (default 0.02, assumed)"))
+
+
+def replay_override(robot, samples, track, spec, separation, rate, pfl=True):
+    """Play a timed trajectory through a scaled-trajectory controller driven by :func:`planner.ssm.speed_override`.
+
+    At every controller tick ``t_n = n / rate`` (wall time) the controller is at trajectory time ``tau_n``;
+    the override ``k_n`` is computed from the nominal state there and the person's latest frame, and the
+    trajectory time advances by ``k_n / rate``. After the track's last frame the person is held there.
+    Runs until the trajectory ends, at most until ``max(T, track end) + 5 T`` (T the nominal duration).
+
+    Returns ``(t, tau, k, finished)``: wall times [s], trajectory times [s], override factors, and whether
+    the trajectory reached its end.
+    """
+    import numpy as np
+    from scipy.interpolate import CubicHermiteSpline, CubicSpline
+
+    from planner import ssm
+
+    ts = samples.t
+    spline = CubicHermiteSpline(ts, samples.q, samples.qd) if samples.qd is not None else CubicSpline(ts, samples.q)
+    dspline = spline.derivative()
+    t0, t1 = float(ts[0]), float(ts[-1])
+    t_limit = max(t1 - t0, float(track.t[-1])) + 5.0 * (t1 - t0)
+    dt = 1.0 / rate
+    n_max = int(math.ceil(t_limit * rate)) + 1
+    t_out, tau_out, k_out = [], [], []
+    tau, finished = t0, False
+    for n in range(n_max + 1):
+        t = n * dt
+        q, qd = spline(tau), dspline(tau)
+        k = ssm.speed_override(robot, q, qd, track.at(t), spec, separation, pfl=pfl)
+        t_out.append(t)
+        tau_out.append(tau)
+        k_out.append(k)
+        if tau >= t1:
+            finished = True
+            break
+        tau = min(tau + k * dt, t1)
+    return np.array(t_out), np.array(tau_out), np.array(k_out), finished
+
+
+def cmd_replay(args):
+    import numpy as np
+
+    import planner
+    from planner import ssm
+
+    from .io import atomic_file, atomic_path, read_human_track
+
+    robot = load_robot(args.robot, args.site_spacing)
+    spec, _ = build_spec(args, robot)
+    planner.resolve(spec, robot)  # fail fast on the spec
+    samples = _read_path(args, robot, timed=True)
+    if samples.t[0] < 0:
+        raise CliError(f"{args.path}: time must be >= 0 [s], got {float(samples.t[0])!r} in the first sample")
+    track = read_human_track(args.human)
+    values = {name: getattr(args, name) for name, *_ in SEPARATION_OPTIONS if getattr(args, name) is not None}
+    separation = ssm.SeparationModel(**values)
+    out_dir = args.out_dir
+    parent = os.path.dirname(os.path.abspath(out_dir))
+    if not os.path.isdir(parent):
+        raise CliError(f"--out-dir {out_dir!r}: its parent folder does not exist")
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        raise CliError(f"--out-dir {out_dir!r} is a file, not a folder")
+    with progress(f"replaying {samples.t[-1] - samples.t[0]:.3f} s against {track.points.shape[1]} human points"):
+        t, tau, k, finished = replay_override(robot, samples, track, spec, separation, args.rate, pfl=not args.ssm_only)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.0, 5.2), sharex=True)
+    ax1.plot(t, k, lw=1.2)
+    ax1.set_ylim(-0.05, 1.05)
+    ax1.set_ylabel("speed override [-]")
+    ax1.set_title(("SSM only" if args.ssm_only else "SSM + PFL") + f", robot {robot.name}, {len(spec.sites or robot.sites)} sites")
+    ax1.grid(True, alpha=0.3)
+    ax2.plot(t, tau - samples.t[0], lw=1.2, label="replayed")
+    ax2.plot(t, np.minimum(t, samples.t[-1] - samples.t[0]), lw=0.8, ls="--", label="nominal")
+    ax2.set_xlabel("time [s]")
+    ax2.set_ylabel("trajectory time [s]")
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(fontsize=8)
+    fig.tight_layout()
+    os.makedirs(out_dir, exist_ok=True)
+    csv_path, png_path = os.path.join(out_dir, "override.csv"), os.path.join(out_dir, "override.png")
+    with atomic_path(png_path) as tmp_png:
+        fig.savefig(tmp_png, dpi=120, format="png")
+        plt.close(fig)
+        with atomic_file(csv_path) as fh:
+            fh.write("t,tau,override\n")
+            for a, b, c in zip(t, tau, k):
+                fh.write(f"{a:.12g},{b:.12g},{c:.12g}\n")
+    i = int(np.argmin(k))
+    slow = float(np.mean(k < 1.0))
+    print(f"robot: {robot.name}; trajectory {args.path}: {samples.t[-1] - samples.t[0]:.3f} s nominal; human track "
+          f"{args.human}: {track.t.size} frames x {track.points.shape[1]} points")
+    print(f"override: min {k[i]:.4f} at t = {t[i]:.3f} s; below 1 for {100 * slow:.1f} % of {t.size} ticks at "
+          f"{args.rate:g} Hz")
+    if finished:
+        print(f"replayed trajectory finished after {t[-1]:.3f} s")
+    else:
+        print(f"replayed trajectory NOT finished: at {tau[-1] - samples.t[0]:.3f} s of "
+              f"{samples.t[-1] - samples.t[0]:.3f} s when the replay ended at {t[-1]:.3f} s")
+    print(f"wrote {csv_path} and {png_path}")
+    return 0
+
+
 # ------------------------------------------------------------------------------------------ parser
 
 def _spec_options(p):
@@ -752,6 +868,26 @@ def build_parser():
     sp.add_argument("--gridpoints", type=grid_int, metavar="N", help="TOPP-RA grid points, >= 3 (default 1000)")
     sp.add_argument("--out-dir", dest="out_dir", required=True, metavar="DIR", help="folder for the figures")
     sp.set_defaults(func=cmd_report)
+
+    sp = sub.add_parser("replay", parents=[common], help="replay a trajectory against a human-point track (SSM override)",
+                        description="Play a timed trajectory through a scaled-trajectory controller whose speed "
+                                    "override keeps every site within the speed-and-separation limit (ISO/TS 15066 "
+                                    "clause 5.5.4, combined with PFL) of a recorded human-point track; writes "
+                                    "override.csv (t, tau, override) and override.png.")
+    sp.add_argument("path", metavar="TRAJ", help="timed trajectory: CSV with a t/time column [s] (optional qd_ "
+                                                 "columns) or JSON with time_from_start")
+    sp.add_argument("human", metavar="HUMAN.csv", help="human-point track: one row per frame, t [s] then x,y,z [m] "
+                                                       "of each point (header optional)")
+    _spec_options(sp)
+    g = sp.add_argument_group("separation model (ISO/TS 15066 clause 5.5.4)")
+    for name, flag, metavar, text in SEPARATION_OPTIONS:
+        g.add_argument(flag, dest=name, type=positive if name == "deceleration" else nonnegative, metavar=metavar,
+                       help=text)
+    g.add_argument("--ssm-only", dest="ssm_only", action="store_true",
+                   help="stop before contact (v_PFL = 0) instead of allowing the PFL-safe contact speed")
+    sp.add_argument("--rate", type=positive, default=500.0, metavar="HZ", help="controller rate [Hz] (default 500)")
+    sp.add_argument("--out-dir", dest="out_dir", required=True, metavar="DIR", help="folder for override.csv/.png")
+    sp.set_defaults(func=cmd_replay, gridpoints=None)
     return p
 
 
