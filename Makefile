@@ -18,10 +18,12 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
+# Rewrites benchmarks/results/ (cycle_time.md/.json/.png, speed.md/.json); < 10 min on 2 cores.
+# speed.py runs vsensor_speed.py's and planner_speed.py's measurements (each still runs alone).
 bench: $(STAMP)
-	$(PY) benchmarks/vsensor_speed.py
+	$(PY) benchmarks/cycle_time.py
+	$(PY) benchmarks/speed.py
 	$(PY) benchmarks/robots_kinematics.py
-	$(PY) benchmarks/planner_speed.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -3,9 +3,10 @@
 Case: the UR5 paper scenario (tool on a straight line between two postures, sites A, B, C, forehead,
 free contact with the quasi-static limits). Target of issue 4: retime <= 3x plain TOPP-RA (joint
 velocity and acceleration only) at N = 1000 with >= 10 dense samples per grid interval. Also the
-scaling in N (100, 1000, 10 000) and in the number of sites (3, 20). Medians of repeated runs.
+scaling in N (100, 1000, 10 000) and in the number of sites (3, 20). Medians of repeated runs, both
+timings taken in the same run.
 
-Run: ``python benchmarks/planner_speed.py``.
+Run: ``python benchmarks/planner_speed.py``. :func:`measure` returns the rows (``benchmarks/speed.py``).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from _timing import median_time
 
 Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
 Q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
+CASES = ((100, 3), (1000, 3), (10000, 3), (1000, 20))
 
 
 def _plain_toppra(robot, waypoints, n):
@@ -38,24 +40,47 @@ def _plain_toppra(robot, waypoints, n):
     return run
 
 
-def main() -> None:
-    ta.setup_logging("WARNING")
+def setup(n_sites: int = 3):
+    """(robot, waypoints, spec) of the paper scenario with ``n_sites`` (3: A, B, C; 20: sampled along the arm)."""
     robot = robots.ur5()
     waypoints = robots.cartesian_line(robot, Q0, Q1, n=50).q
-    spec = SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limits="quasi-static")
-    print("UR5 paper scenario, sites A, B, C, forehead (free, quasi-static limits); medians")
-    print(f"{'N':>6} {'sites':>5} {'plain TOPP-RA':>14} {'retime+certify':>15} {'ratio':>6} {'iters':>5} "
-          f"{'samples':>8} {'T_kin [s]':>9} {'T_safe [s]':>10}")
-    r20 = robots.sample_sites(robot, spacing=0.09)
-    names20 = list(r20.sites)[:20]
-    spec20 = SafetySpec(sites=names20, body_region="forehead", contact="transient", limits="quasi-static")
-    for n, rob, sp, label in ((100, robot, spec, 3), (1000, robot, spec, 3), (10000, robot, spec, 3),
-                              (1000, r20, spec20, len(names20))):
-        repeat = 5 if n <= 1000 else 1
+    if n_sites == 3:
+        names = ["A", "B", "C"]
+    else:
+        robot = robots.sample_sites(robot, spacing=0.09)
+        names = list(robot.sites)[:n_sites]
+        if len(names) < n_sites:
+            raise ValueError(f"only {len(names)} sites sampled, {n_sites} asked")
+    spec = SafetySpec(sites=names, body_region="forehead", contact="transient", limits="quasi-static")
+    return robot, waypoints, spec
+
+
+def measure(cases=CASES, repeat_small: int = 5, repeat_large: int = 3, verbose: bool = True) -> list:
+    """One row per (N, sites): plain TOPP-RA and retime + certify medians [s], ratio, iterations, samples."""
+    ta.setup_logging("WARNING")
+    rows = []
+    if verbose:
+        print("UR5 paper scenario, forehead (free, quasi-static limits); medians")
+        print(f"{'N':>6} {'sites':>5} {'plain TOPP-RA':>14} {'retime+certify':>15} {'ratio':>6} {'iters':>5} "
+              f"{'samples':>8} {'T_kin [s]':>9} {'T_safe [s]':>10}")
+    for n, n_sites in cases:
+        rob, waypoints, sp = setup(n_sites)
+        repeat = repeat_small if n <= 1000 else repeat_large
         t_plain, _ = median_time(_plain_toppra(rob, waypoints, n), repeat)
         t_safe, res = median_time(lambda: retime(rob, waypoints, sp, gridpoints=n), repeat)
-        print(f"{n:>6} {label:>5} {t_plain * 1e3:>11.1f} ms {t_safe * 1e3:>12.1f} ms {t_safe / t_plain:>6.2f} "
-              f"{res.iterations:>5} {res.certificate.samples:>8} {res.kinematic_duration:>9.3f} {res.duration:>10.3f}")
+        row = {"N": n, "sites": n_sites, "repeat": repeat, "plain_toppra_s": t_plain, "retime_s": t_safe,
+               "ratio": t_safe / t_plain, "iterations": res.iterations, "samples": res.certificate.samples,
+               "T_kin": res.kinematic_duration, "T_safe": res.duration}
+        rows.append(row)
+        if verbose:
+            print(f"{n:>6} {n_sites:>5} {t_plain * 1e3:>11.1f} ms {t_safe * 1e3:>12.1f} ms {t_safe / t_plain:>6.2f} "
+                  f"{res.iterations:>5} {res.certificate.samples:>8} {res.kinematic_duration:>9.3f} "
+                  f"{res.duration:>10.3f}", flush=True)
+    return rows
+
+
+def main() -> None:
+    measure()
 
 
 if __name__ == "__main__":

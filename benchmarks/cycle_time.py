@@ -1,0 +1,409 @@
+"""Cycle-time loss of the certified safe retime against the alternatives (issue 6).
+
+A seeded suite of paths x body regions. For each case, all on the same path and TOPP-RA grid, with the
+robot's joint velocity and acceleration limits:
+
+``T_kin``
+    time-optimal with the joint limits only (:func:`planner.time_optimal`);
+``T_safe``
+    this project's retime, certified by the dense exact re-check (:func:`planner.retime`);
+``T_uniform``
+    the ``T_kin`` trajectory slowed by one global factor ``k`` (``sdot -> sdot / k``: what a speed
+    override does) until the exact model certifies it. The transferable energy of every sample scales
+    as ``1/k^2`` at the same path position, so ``k = sqrt(max E/E*)`` over the dense samples, repeated
+    (the samples move with ``k``) until :func:`planner.certify` passes;
+``T_250``
+    the traditional reduced-speed rule: every contact site's Cartesian speed ``|J q'| sdot`` capped at
+    0.25 m/s (``sdot^2 <= (0.25 / max_site |J q'|)^2`` at the grid points), time-optimal otherwise,
+    then checked with the exact model: worst ratio, safe or not;
+``T_iso``
+    retimed with the ISO/TS 15066 Annex A linear-spring model instead of the nonlinear one: transferable
+    energy ``E_iso = F_lim^2 / (2 K)`` (force form only: the pressure form needs a contact area the
+    standard leaves to the user), ``F_lim`` the Table A.2 force of the limit set in force, ``K`` Table
+    A.3, and ``1/2 mu (u . J q')^2 sdot^2 <= E_iso`` per site (same effective mass and worst direction as
+    the exact model), then checked with the nonlinear model: worst ratio, safe or not;
+``T_ref``
+    casadi/IPOPT optimum of the same discrete problem as ``T_safe`` (same grid, joint limits and the
+    retime's final safety bound on ``sdot^2``), on a subset only (IPOPT is slow), and the gap.
+
+Loss = T / T_kin - 1. Worst ratio = max over sites, regions and dense samples (>= 10 per grid interval
+and 1 kHz) of peak force / limit and peak pressure / limit, exact model (:func:`planner.certify`).
+
+Run: ``python benchmarks/cycle_time.py`` (``make bench``); writes ``benchmarks/results/cycle_time.md``,
+``.json`` and ``.png``. Options: ``--random N`` (UR5 random paths, default 50), ``--random-ur3 N``
+(default 20), ``--grid N`` (default 250), ``--workers N`` (default 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from functools import lru_cache
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import robots  # noqa: E402
+import vsensor as vs  # noqa: E402
+from planner import (SafetySpec, Trajectory, certify, hazard_energy, retime, time_optimal,  # noqa: E402
+                     time_optimal_reference)
+from vsensor_speed import machine  # noqa: E402
+
+RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+SEED = 20261213
+SPEED_CAP = 0.25  # m/s, the reduced-speed rule (ISO 10218-1 reduced speed, 250 mm/s)
+REGIONS = ("forehead", "hand", "chest", "upper_arm")
+METHODS = ("T_safe", "T_uniform", "T_250", "T_iso")
+Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])  # the paper scenario (README)
+Q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
+# Random joint-space paths: 4 waypoints drawn uniformly in this box [rad] (base, shoulder, elbow, wrists),
+# a stated choice that keeps the arm above its base and away from the fully stretched elbow.
+RANDOM_BOX = np.array([[-math.pi, math.pi], [-2.8, -0.4], [0.4, 2.6], [-math.pi, math.pi],
+                       [-math.pi, math.pi], [-math.pi, math.pi]])
+
+
+# ----------------------------------------------------------------------------- robots and paths
+@lru_cache(maxsize=None)
+def robot(name: str):
+    """UR5 with the paper's sites A, B, C; UR3 with the same three sites (forearm 1/4, 3/4, wrist 2 mid),
+    radius of each link's own tube ([ROS-PP] sizes, see robots.ur)."""
+    if name == "ur5":
+        return robots.ur5()
+    r = robots.ur3()
+    seg = {s.frame: s for s in r.links}
+    specs = []
+    for site, link, t in (("A", "forearm_link", 0.25), ("B", "forearm_link", 0.75), ("C", "wrist_2_link", 0.5)):
+        s = seg[link]
+        specs.append((site, link, s.start + t * (s.end - s.start), vs.Cylinder(s.radius), s.axis))
+    return robots.add_sites(r, specs)
+
+
+def pick_and_place(rob) -> np.ndarray:
+    """UR5 pick and place: down 0.15 m, up, across 0.45 m, down 0.15 m (tool straight lines, by IK)."""
+    import pinocchio as pin
+
+    q_start = np.array([0.3, -1.6, 1.9, -1.87, -1.57, 0.0])
+    p0 = robots.frame_pose(rob, q_start)
+    poses, pos = [], p0.translation.copy()
+    for step in ([0, 0, -0.15], [0, 0, 0.15], [0.0, 0.45, 0.0], [0, 0, -0.15]):
+        pos = pos + np.array(step)
+        poses.append(pin.SE3(p0.rotation, pos.copy()))
+    return robots.cartesian_path(rob, q_start, poses, n=200).q
+
+
+def paths(n_ur5: int, n_ur3: int):
+    """The suite's paths: (robot, name, waypoints (M, 6) rad)."""
+    out = [("ur5", "paper", robots.cartesian_line(robot("ur5"), Q0, Q1, n=50).q),
+           ("ur5", "pick-and-place", pick_and_place(robot("ur5")))]
+    rng = np.random.default_rng(SEED)
+    for rname, n in (("ur5", n_ur5), ("ur3", n_ur3)):
+        for i in range(n):
+            wp = rng.uniform(RANDOM_BOX[:, 0], RANDOM_BOX[:, 1], (4, 6))
+            out.append((rname, f"random-{i:02d}", wp))
+    return out
+
+
+def spec_for(region: str) -> SafetySpec:
+    """Free (transient) contact; forehead with its quasi-static limits (no transient ones, as the paper)."""
+    return SafetySpec(sites=("A", "B", "C"), body_region=region, contact="transient",
+                      limits="quasi-static" if region == "forehead" else "transient")
+
+
+# ----------------------------------------------------------------------------- one case
+def worst_ratio(cert) -> float:
+    return max(max(h.force_ratio, h.pressure_ratio) for h in cert.hazards)
+
+
+def uniform_slowdown(rob, kin: Trajectory, hazards, max_steps: int = 12):
+    """Smallest global factor k (sdot / k) found by the energy scaling, verified by certify."""
+    k = 1.0
+    for step in range(1, max_steps + 1):
+        traj = Trajectory.from_sdot(kin.path, kin.gridpoints, kin.sdot / k)
+        cert, violations = certify(rob, traj, hazards)
+        if cert.passed:
+            return traj, k, step
+        k *= math.sqrt(float(np.max(violations[:, 1]))) * (1.0 + 1e-9)
+    raise RuntimeError(f"uniform slowdown not certified after {max_steps} steps (k = {k})")
+
+
+def speed_cap_bound(rob, sites, cap=SPEED_CAP):
+    def x_upper(s, q, dq):
+        kin = robots.site_kinematics(rob, q, dq, sites=list(sites), mode="velocity")
+        v = np.max(np.linalg.norm(kin.velocity, axis=2), axis=1)  # (N,) m per unit s, fastest site
+        with np.errstate(divide="ignore"):
+            return np.where(v > 0, (cap / np.maximum(v, 1e-300)) ** 2, np.inf)
+    return x_upper
+
+
+def iso_linear_bound(rob, hazards):
+    e_iso = np.array([h.force_limit ** 2 / (2.0 * vs.iso.region_params(h.region.iso_area).stiffness)
+                      for h in hazards])
+
+    def x_upper(s, q, dq):
+        energy, _, _ = hazard_energy(rob, hazards, q, dq, "worst")  # J per unit sdot^2, (N, H)
+        with np.errstate(divide="ignore"):
+            return np.min(e_iso[None, :] / energy, axis=1)
+    return x_upper, e_iso
+
+
+def evaluate(args) -> dict:
+    rname, pname, wp, region, grid, with_ref = args
+    rob = robot(rname)
+    spec = spec_for(region)
+    row = {"robot": rname, "path": pname, "region": region, "grid": grid}
+    t0 = time.perf_counter()
+    kin = time_optimal(rob, wp, gridpoints=grid)
+    row["T_kin"] = kin.duration
+    try:
+        res = retime(rob, wp, spec, gridpoints=grid)
+    except ValueError as exc:
+        row["error"] = f"retime: {exc}"
+        return row
+    hazards = res.hazards
+    row["T_safe"] = res.duration
+    row["T_kin_retime"] = res.kinematic_duration
+    row["retime_iterations"] = res.iterations
+    row["ratio_safe"] = worst_ratio(res.certificate)
+    row["safe_safe"] = res.certificate.passed
+    cert_kin, _ = certify(rob, kin, hazards)
+    row["ratio_kin"], row["safe_kin"] = worst_ratio(cert_kin), cert_kin.passed
+
+    traj_u, k, steps = uniform_slowdown(rob, kin, hazards)
+    row["T_uniform"], row["uniform_factor"], row["uniform_certify_calls"] = traj_u.duration, k, steps
+    row["ratio_uniform"], row["safe_uniform"] = worst_ratio(certify(rob, traj_u, hazards)[0]), True
+
+    t250 = time_optimal(rob, wp, gridpoints=grid, x_upper=speed_cap_bound(rob, spec.sites))
+    c250, _ = certify(rob, t250, hazards)
+    row["T_250"], row["ratio_250"], row["safe_250"] = t250.duration, worst_ratio(c250), c250.passed
+
+    bound, e_iso = iso_linear_bound(rob, hazards)
+    tiso = time_optimal(rob, wp, gridpoints=grid, x_upper=bound)
+    ciso, _ = certify(rob, tiso, hazards)
+    row["T_iso"], row["ratio_iso"], row["safe_iso"] = tiso.duration, worst_ratio(ciso), ciso.passed
+    row["E_iso_J"] = float(e_iso[0])
+    row["E_star_J"] = float(min(h.energy_budget for h in hazards))
+    row["seconds"] = time.perf_counter() - t0
+    if with_ref:
+        t1 = time.perf_counter()
+        ref = time_optimal_reference(res.trajectory.path, res.trajectory.gridpoints, rob.velocity_limit,
+                                     rob.acceleration_limit, x_upper=res.x_upper, x_init=res.trajectory.sdot ** 2)
+        row["T_ref"], row["ref_status"], row["ref_seconds"] = ref.duration, ref.status, time.perf_counter() - t1
+        row["gap_ref"] = res.duration / ref.duration - 1.0
+    return row
+
+
+# ----------------------------------------------------------------------------- summary and output
+def _loss(rows, method):
+    return np.array([r[method] / r["T_kin"] - 1.0 for r in rows if method in r])
+
+
+def _stats(x, method="linear"):
+    """Percentiles; ``method="nearest"`` for worst ratios, which may be inf (beyond the tissue law's range)."""
+    x = np.asarray(x, float)
+    if x.size == 0:
+        return {}
+    q = np.percentile(x, [0, 10, 25, 50, 75, 90, 100], method=method)
+    return dict(zip(("min", "p10", "p25", "median", "p75", "p90", "max"), map(float, q)), n=int(x.size))
+
+
+def summarise(rows):
+    ok = [r for r in rows if "error" not in r]
+    out = {"cases": len(rows), "evaluated": len(ok), "failed": [f"{r['robot']}/{r['path']}/{r['region']}: "
+                                                                   f"{r['error']}" for r in rows if "error" in r]}
+    per = {}
+    for m, key in (("T_kin", "kin"), ("T_safe", "safe"), ("T_uniform", "uniform"), ("T_250", "250"), ("T_iso", "iso")):
+        per[m] = {"loss": _stats(_loss(ok, m)) if m != "T_kin" else _stats(np.zeros(len(ok))),
+                  "unsafe": int(sum(not r[f"safe_{key}"] for r in ok)),
+                  "unsafe_by_over_5pct": int(sum(r[f"ratio_{key}"] > 1.05 for r in ok)),
+                  "beyond_tissue_range": int(sum(math.isinf(r[f"ratio_{key}"]) for r in ok)),
+                  "worst_ratio": _stats([r[f"ratio_{key}"] for r in ok], "nearest")}
+    out["methods"] = per
+    out["by_region"] = {}
+    for reg in REGIONS:
+        rr = [r for r in ok if r["region"] == reg]
+        out["by_region"][reg] = {m: {"median_loss": float(np.median(_loss(rr, m))) if rr else None,
+                                     "unsafe": int(sum(not r[f"safe_{k}"] for r in rr)),
+                                     "median_ratio": float(np.percentile([r[f"ratio_{k}"] for r in rr], 50, method="nearest"))
+                                     if rr else None}
+                                 for m, k in (("T_kin", "kin"), ("T_safe", "safe"), ("T_uniform", "uniform"),
+                                              ("T_250", "250"), ("T_iso", "iso"))}
+        out["by_region"][reg]["cases"] = len(rr)
+    ref = [r for r in ok if "gap_ref" in r]
+    out["reference"] = {"cases": len(ref), "gap": _stats([r["gap_ref"] for r in ref]),
+                        "statuses": sorted({r["ref_status"] for r in ref}),
+                        "median_ipopt_s": float(np.median([r["ref_seconds"] for r in ref])) if ref else None}
+    # where the safe retime loses to a baseline that is itself certified-safe (T_uniform), say so
+    out["safe_slower_than_uniform"] = [f"{r['robot']}/{r['path']}/{r['region']}" for r in ok
+                                       if r["T_safe"] > r["T_uniform"] * (1 + 1e-9)]
+    out["safe_slower_than_safe_baselines"] = [
+        f"{r['robot']}/{r['path']}/{r['region']} ({m})" for r in ok for m, k in (("T_250", "250"), ("T_iso", "iso"))
+        if r[f"safe_{k}"] and r["T_safe"] > r[m] * (1 + 1e-9)]
+    return out
+
+
+def _pct(x):
+    return f"{100 * x:.1f} %"
+
+
+def _ratio(x):
+    return "inf: beyond the tissue law's range" if math.isinf(x) else f"{x:.3f}"
+
+
+def write_markdown(path, meta, summary, rows):
+    s, L = summary, []
+    L.append("# Cycle-time loss against the alternatives\n")
+    L.append(f"Produced by `{meta['command']}` on {meta['date']} ({meta['machine']}), "
+             f"{meta['wall_s']:.0f} s wall with {meta['workers']} worker processes. Seed {SEED}.\n")
+    L.append(f"Suite: {s['cases']} cases = {meta['n_paths']} paths ({meta['path_counts']}) x regions "
+             f"{', '.join(REGIONS)}; TOPP-RA grid N = {meta['grid']} (uniform in the path parameter), robot joint "
+             "limits (velocity pi rad/s, acceleration pi rad/s^2 assumed, see robots.ur). Free (transient) contact "
+             "with the Table A.3 masses; limits: forehead quasi-static (it has no transient ones), the others "
+             "transient. Sites A, B, C (UR3: the same positions on its own link tubes). Every trajectory is judged "
+             "by the exact model on the dense samples of `planner.certify` (>= 10 per grid interval and 1 kHz).\n")
+    if s["failed"]:
+        L.append(f"Not evaluated ({len(s['failed'])}): " + "; ".join(s["failed"]) + "\n")
+    L.append("## Loss = T / T_kin - 1 over the suite\n")
+    L.append("| method | median loss | p25 - p75 | p10 - p90 | min - max | unsafe: ratio > 1 (> 1.05) | worst ratio, median (max) |")
+    L.append("|---|---|---|---|---|---|---|")
+    names = {"T_kin": "T_kin: joint limits only (toppra)", "T_safe": "**T_safe: this project (certified retime)**",
+             "T_uniform": "T_uniform: T_kin slowed by one factor until certified",
+             "T_250": "T_250: 250 mm/s cap on every site", "T_iso": "T_iso: ISO Annex A linear spring (force form)"}
+    for m in ("T_kin", "T_safe", "T_uniform", "T_250", "T_iso"):
+        p = s["methods"][m]
+        lo, wr = p["loss"], p["worst_ratio"]
+        L.append(f"| {names[m]} | {_pct(lo['median'])} | {_pct(lo['p25'])} - {_pct(lo['p75'])} | "
+                 f"{_pct(lo['p10'])} - {_pct(lo['p90'])} | {_pct(lo['min'])} - {_pct(lo['max'])} | "
+                 f"{p['unsafe']} ({p['unsafe_by_over_5pct']}) of {lo['n']} | {wr['median']:.3f} ({_ratio(wr['max'])}) |")
+    L.append("")
+    L.append("## By body region (median loss; unsafe count; median worst ratio)\n")
+    L.append("| region | cases | T_kin | T_safe | T_uniform | T_250 | T_iso |")
+    L.append("|---|---|---|---|---|---|---|")
+    for reg in REGIONS:
+        b = s["by_region"][reg]
+        cells = []
+        for m in ("T_kin", "T_safe", "T_uniform", "T_250", "T_iso"):
+            c = b[m]
+            cells.append("-" if c["median_loss"] is None else
+                         f"{_pct(c['median_loss'])}; {c['unsafe']} unsafe; {c['median_ratio']:.2f}")
+        L.append(f"| {reg} | {b['cases']} | " + " | ".join(cells) + " |")
+    L.append("")
+    r = s["reference"]
+    L.append("## Optimality: casadi/IPOPT on the same discrete problem as T_safe (subset)\n")
+    if r["cases"]:
+        g = r["gap"]
+        L.append(f"{r['cases']} cases ({meta['ref_subset']}), same grid, joint limits and the retime's final safety "
+                 f"bound on sdot^2: gap T_safe / T_ipopt - 1 median {g['median']:.2e}, range {g['min']:.2e} to "
+                 f"{g['max']:.2e}; IPOPT status {', '.join(r['statuses'])}; median IPOPT time {r['median_ipopt_s']:.2f} s. "
+                 "The gap measures TOPP-RA's optimality for the final bound, not how tight the tightening of that "
+                 "bound after the dense check is.\n")
+    L.append("## Where this project loses, and what the baselines do\n")
+    su = s["safe_slower_than_uniform"]
+    L.append(f"- T_safe slower than the certified uniform slowdown: {len(su)} case(s)" + (": " + ", ".join(su) if su else "") + ".")
+    sb = s["safe_slower_than_safe_baselines"]
+    L.append(f"- T_safe slower than a baseline that happened to be safe (T_250 or T_iso): {len(sb)} case(s)"
+             + (": " + ", ".join(sb[:20]) + (" ..." if len(sb) > 20 else "") if sb else "") + ".")
+    L.append(f"- T_250 is unsafe in {s['methods']['T_250']['unsafe']} of {s['evaluated']} cases and, where it is safe, "
+             "usually much slower than needed; it ignores the effective mass and the body region.")
+    L.append(f"- T_iso (Annex A linear spring) is unsafe under the nonlinear model in {s['methods']['T_iso']['unsafe']} "
+             f"of {s['evaluated']} cases: see the by-region table. For transient limits the nonlinear tissue "
+             "(calibrated so that both models agree at the quasi-static force limit) stiffens and stores less "
+             "energy at 2 F than the linear spring, so the standard's simple model allows more speed than the "
+             "nonlinear model does; at the quasi-static limits (forehead) the two agree by construction, and the "
+             "linear model's bound, enforced at grid points only, can still be exceeded between them.")
+    L.append("- The body-region presets other than the forehead have assumed geometry and a tissue law calibrated "
+             "to Table A.3 (vsensor/regions.py), so these are model-to-model comparisons, not measurements.\n")
+    L.append(f"Plot: `cycle_time.png`. Per-case numbers: `cycle_time.json`.\n")
+    with open(path, "w") as fh:
+        fh.write("\n".join(L))
+
+
+def plot(path, rows, summary):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = [r for r in rows if "error" not in r]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.8))
+    data = [100 * _loss(ok, m) for m in METHODS]
+    a1.boxplot(data, showfliers=True)
+    a1.set_xticks(range(1, len(METHODS) + 1), ["T_safe\n(this)", "T_uniform", "T_250", "T_iso\n(Annex A)"])
+    a1.set_yscale("symlog", linthresh=10)
+    a1.set_ylim(-1.0, 1.6 * max(float(np.max(d)) for d in data))
+    a1.set_ylabel("cycle-time loss T / T_kin - 1 [%]")
+    a1.set_title(f"loss over {len(ok)} cases")
+    for i, m in enumerate(METHODS, start=1):
+        a1.annotate(f"{summary['methods'][m]['unsafe']} unsafe", (i, 0.95), xycoords=("data", "axes fraction"),
+                    ha="center", fontsize=8, color="firebrick")
+    for k, (m, key) in enumerate((("T_kin", "kin"), ("T_250", "250"), ("T_iso", "iso"), ("T_safe", "safe"))):
+        for j, reg in enumerate(REGIONS):
+            y = [r[f"ratio_{key}"] for r in ok if r["region"] == reg]
+            x = np.full(len(y), j + (k - 1.5) * 0.18)
+            a2.scatter(x, y, s=6, label=m if j == 0 else None, color=f"C{k}")
+    a2.axhline(1.0, color="k", lw=0.8)
+    a2.set_xticks(range(len(REGIONS)), REGIONS)
+    a2.set_yscale("log")
+    a2.set_ylabel("worst peak / ISO limit (exact model)")
+    a2.set_title("safety of each timing (> 1: unsafe)")
+    a2.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--random", type=int, default=50, help="random UR5 paths (default 50)")
+    ap.add_argument("--random-ur3", type=int, default=20, help="random UR3 paths (default 20)")
+    ap.add_argument("--grid", type=int, default=250, help="TOPP-RA grid points (default 250)")
+    ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    ap.add_argument("--ref-random", type=int, default=3, help="random UR5 paths also solved by IPOPT (default 3)")
+    ap.add_argument("--out", default=RESULTS, help="results folder")
+    a = ap.parse_args(argv)
+    import toppra
+
+    toppra.setup_logging("WARNING")
+    t0 = time.perf_counter()
+    all_paths = paths(a.random, a.random_ur3)
+    ref_paths = {"paper", "pick-and-place"} | {f"random-{i:02d}" for i in range(a.ref_random)}
+    jobs = [(rn, pn, wp, reg, a.grid, rn == "ur5" and pn in ref_paths and (pn in ("paper", "pick-and-place")
+                                                                          or reg in ("forehead", "hand")))
+            for rn, pn, wp in all_paths for reg in REGIONS]
+    print(f"{len(jobs)} cases ({len(all_paths)} paths x {len(REGIONS)} regions), grid {a.grid}, {a.workers} workers",
+          flush=True)
+    rows = []
+    with ProcessPoolExecutor(a.workers) as ex:
+        for i, row in enumerate(ex.map(evaluate, jobs, chunksize=2)):
+            rows.append(row)
+            if (i + 1) % 20 == 0 or i + 1 == len(jobs):
+                print(f"  {i + 1}/{len(jobs)} done, {time.perf_counter() - t0:.0f} s", flush=True)
+    wall = time.perf_counter() - t0
+    summary = summarise(rows)
+    counts = {}
+    for rn, pn, _ in all_paths:
+        kind = "random" if pn.startswith("random") else pn
+        counts[f"{rn} {kind}"] = counts.get(f"{rn} {kind}", 0) + 1
+    meta = {"command": "python benchmarks/cycle_time.py" + (" " + " ".join(argv or sys.argv[1:])).rstrip(),
+            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": machine(), "wall_s": wall,
+            "workers": a.workers, "grid": a.grid, "seed": SEED, "n_paths": len(all_paths),
+            "path_counts": ", ".join(f"{v} {k}" for k, v in counts.items()),
+            "ref_subset": "UR5: paper and pick-and-place x all regions, first "
+                          f"{a.ref_random} random paths x forehead and hand",
+            "speed_cap_m_s": SPEED_CAP, "random_box_rad": RANDOM_BOX.tolist()}
+    os.makedirs(a.out, exist_ok=True)
+    with open(os.path.join(a.out, "cycle_time.json"), "w") as fh:
+        json.dump({"meta": meta, "summary": summary, "cases": rows}, fh, indent=1, default=float)
+    write_markdown(os.path.join(a.out, "cycle_time.md"), meta, summary, rows)
+    plot(os.path.join(a.out, "cycle_time.png"), rows, summary)
+    print(open(os.path.join(a.out, "cycle_time.md")).read())
+
+
+if __name__ == "__main__":
+    main()
