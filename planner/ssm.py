@@ -43,21 +43,29 @@ person's own speed is in the separation terms but not added to the collision spe
 Sites and directions
 --------------------
 For a site at ``x`` and a person (a point, or the nearest point ``p`` of a zone), ``n = (p - x)/|p - x|``;
-the closing speed is ``n . v_site`` (only motion towards the person counts), the separation ``d`` is
-``|p - x|`` minus the site's impactor radius (the link surface is that much closer), and the robot's
-effective mass along ``n`` is ``m = 1/(n^T J M^-1 J^T n)`` (Khatib; ``J`` the site's linear Jacobian,
-``M`` the joint-space mass matrix with the motor armature). ``mu = m M_h/(m + M_h)`` with the body
-region's mass ``M_h`` (``inf`` when clamped) and ``v_PFL = sqrt(2 (1 - MARGIN) E*/mu)``, the smallest
-over the body regions the person may expose. The site is treated as a point approaching along ``n``
-(not projected across the link as the planner's ``"fixed"`` mode does). A site inside a zone (``d = 0``)
-has no direction: its whole speed counts as closing speed and the largest effective mass over all
-directions (``1/lambda_min(J M^-1 J^T)``) is used, both conservative.
+the closing speed is ``c = n . v_site`` (only motion towards the person counts) and the separation ``d``
+is ``|p - x|`` minus the site's impactor radius (the link surface is that much closer). The PFL-safe
+speed is that of the exact contact model, ``sqrt(2 (1 - MARGIN) E*/mu)``, ``mu = m M_h/(m + M_h)`` with the
+body region's mass ``M_h`` (``inf`` when clamped), the smallest over the body regions the person may
+expose, with the robot's effective mass ``m = 1/(u^T J M^-1 J^T u)`` (Khatib; ``J`` the site's linear
+Jacobian, ``M`` the joint-space mass matrix with the motor armature) in two contact models, and the
+stricter one is used, expressed as a limit on the closing speed ``c``:
+
+* point model: contact along ``n``, ``c <= v_PFL(m(n))``;
+* link model (the planner's ``mode="fixed"``): a cylinder or edge site is hit across its axis, along
+  ``u`` = ``n`` projected perpendicular to the link axis; ``u . v <= v_PFL(m(u))``, i.e.
+  ``c <= v_PFL(m(u)) c / (u . v)`` (no limit from it when ``u . v <= 0``; for a sphere site ``u = n``).
+
+The ratio ``c / (u . v)`` depends on the direction of the site's velocity, not on its size, so the
+limit scales with a speed override. A site inside a zone (``d = 0``) has no direction: its whole speed
+counts as closing speed and the largest effective mass over all directions (``1/lambda_min(J M^-1 J^T)``)
+is used, which bounds both models.
 
 Offline (:func:`retime`): at every TOPP-RA grid point, per site and zone, ``sdot^2 <= (v_allow(d) / c)^2``
 with ``c`` the closing speed per unit ``sdot``; the result is re-checked densely (as
 :func:`planner.certify`): closing speed ``<= v_allow(d)`` and, for the speed at which the robot would
 reach the person if it braked as modelled (:func:`contact_speed`), the exact :func:`vsensor.peak`
-force and pressure within the ISO/TS 15066 limits. Online (:func:`speed_override`): the largest factor
+force and pressure within the ISO/TS 15066 limits in both contact models. Online (:func:`speed_override`): the largest factor
 ``k`` in [0, 1] such that ``k`` times every closing speed is at most ``v_allow(d)``.
 """
 
@@ -456,7 +464,7 @@ def _region_value(body_region):
     return tuple(body_region)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PointZone:
     """A person (or body part) at a point.
 
@@ -484,7 +492,7 @@ class PointZone:
         return np.broadcast_to(self.position, np.shape(points))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class BoxZone:
     """An axis-aligned box, e.g. the space an operator occupies at a bench.
 
@@ -513,10 +521,11 @@ class BoxZone:
         object.__setattr__(self, "body_region", _region_value(self.body_region))
 
     def nearest(self, points):
+        """Nearest zone point (..., 3) to each of ``points`` (..., 3) [m] (the point itself inside)."""
         return np.clip(points, self.lower, self.upper)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class CapsuleZone:
     """A capsule (segment swept by a sphere), e.g. a standing operator from the floor to head height.
 
@@ -547,6 +556,7 @@ class CapsuleZone:
         object.__setattr__(self, "body_region", _region_value(self.body_region))
 
     def nearest(self, points):
+        """Nearest zone point (..., 3) to each of ``points`` (..., 3) [m] (the point itself inside)."""
         ab = self.end - self.start
         L2 = float(ab @ ab)
         t = np.zeros(np.shape(points)[:-1]) if L2 == 0 else np.clip(((points - self.start) @ ab) / L2, 0.0, 1.0)
@@ -607,21 +617,28 @@ def _pfl_speed(pairs: _Pairs, inv_mass):
 @lru_cache(maxsize=32)
 def _layout(robot, names: tuple):
     """Per (robot, sites) constants: supporting joints, each site's slot among them, its point in the
-    parent joint frame (homogeneous, (S, 4, 1)) and the joints that move it (mask (S, nv))."""
+    parent joint frame (homogeneous, (S, 4, 1)), its link axis there ((S, 3, 1), zeros for a sphere) and
+    the joints that move it (mask (S, nv))."""
     model = robot.model
     frames = [model.frames[robot.frame_id(robot.site(n).frame)] for n in names]
     parents = tuple(sorted({f.parentJoint for f in frames}))
     slot = {j: i for i, j in enumerate(parents)}
     par = np.array([slot[f.parentJoint] for f in frames], dtype=int)
     local = np.array([np.r_[f.placement.translation, 1.0] for f in frames])[:, :, None]
+    axis = np.zeros((len(frames), 3, 1))  # unit link axis in the parent joint frame (0 for a sphere site)
+    for i, (n, f) in enumerate(zip(names, frames)):
+        a = robot.site(n).axis
+        if a is not None:
+            a = f.placement.rotation @ np.asarray(a, float)
+            axis[i, :, 0] = a / np.linalg.norm(a)
     mask = np.zeros((len(frames), model.nv))
     for i, f in enumerate(frames):
         for j in model.supports[f.parentJoint][1:]:
             joint = model.joints[j]
             mask[i, joint.idx_v:joint.idx_v + joint.nv] = 1.0
-    for arr in (par, local, mask):
+    for arr in (par, local, axis, mask):
         arr.flags.writeable = False
-    return parents, par, local, mask
+    return parents, par, local, axis, mask
 
 
 _SKEW_COLS = np.array([2, 1, 2, 0, 1, 0])          # -[x]x = [[0, x2, -x1], [-x2, 0, x0], [x1, -x0, 0]]
@@ -632,8 +649,8 @@ _SKEW_FLAT = np.array([0 * 6 + 4, 0 * 6 + 5, 1 * 6 + 3, 1 * 6 + 5, 2 * 6 + 3, 2 
 def _pinocchio_pass(robot, q, parents, lower):
     """M^-1 (symmetric), the world-frame joint Jacobian (6, nv) and the parents' placements (J, 4, 4)."""
     model, data = robot.model, robot.data
-    Minv = pin.computeMinverse(model, data, q)
-    Jw = pin.computeJointJacobians(model, data, q)
+    Minv = pin.computeMinverse(model, data, q)  # runs the forward kinematics (data.oMi) ...
+    Jw = pin.computeJointJacobians(model, data)  # ... which the Jacobians reuse (as robots.kinematics does)
     if model.nv == 1:  # pinocchio returns 1-d arrays for one dof
         Minv, Jw = Minv.reshape(1, 1), Jw.reshape(6, 1)
     Minv[lower] = Minv.T[lower]  # pinocchio fills the upper triangle only
@@ -652,11 +669,12 @@ def _site_jacobians(H, par, local, mask, Jw):
 
 
 def _site_states(robot, q, dq, sites):
-    """Positions (N,S,3), velocities J dq (N,S,3) and J M^-1 J^T (N,S,3,3) of sites at configurations q.
+    """Positions (N,S,3), velocities J dq (N,S,3), J M^-1 J^T (N,S,3,3) and world link axes (N,S,3) of
+    sites at configurations q.
 
     One pinocchio pass per configuration (``computeMinverse``, ``computeJointJacobians``, joint
     placements), the rest vectorised."""
-    parents, par, local, mask = _layout(robot, tuple(sites))
+    parents, par, local, axis, mask = _layout(robot, tuple(sites))
     nv = robot.model.nv
     lower = np.tril_indices(nv, -1)
     n = q.shape[0]
@@ -666,27 +684,66 @@ def _site_states(robot, q, dq, sites):
     x, J = _site_jacobians(H, par, local, mask, Jw)  # (N,S,3), (N,S,3,nv)
     vel = (J @ dq[:, None, :, None])[..., 0]
     A = (J @ Minv[:, None]) @ np.swapaxes(J, -1, -2)
-    return x, vel, 0.5 * (A + np.swapaxes(A, -1, -2))
+    world_axis = (H[:, par, :3, :3] @ axis)[..., 0]
+    return x, vel, 0.5 * (A + np.swapaxes(A, -1, -2)), world_axis
 
 
-def _approach(pos, vel, A, nearest, radius):
-    """Separation [m], closing speed and inverse effective mass along the approach direction.
+def _approach(pos, vel, A, axis, nearest, radius):
+    """Separation and the two contact models' quantities for each site and the person's nearest point.
 
-    ``nearest`` (..., 3) is the person's nearest point to each site ``pos`` (..., 3). Inside a zone
-    (``|nearest - pos| < _TINY``): closing speed ``|v|`` and the smallest inverse mass (largest mass)
-    over all directions."""
+    ``nearest`` (..., 3) is the person's nearest point to each site ``pos`` (..., 3); ``axis`` (..., 3) the
+    unit link axis (zeros for a sphere site). Returns, with ``n`` the unit vector from the site to the
+    person:
+
+    ``distance``
+        ``|nearest - pos|`` minus the impactor ``radius``, >= 0 [m];
+    ``closing``
+        ``n . v``, the rate at which the separation shrinks;
+    ``inv_n``
+        ``n^T A n``, the inverse effective mass along ``n`` [1/kg] (point model);
+    ``normal``, ``inv_u``
+        the speed ``u . v`` and inverse mass ``u^T A u`` along the planner's collision normal for a link,
+        ``u`` = ``n`` projected across the link axis (as ``mode="fixed"``; ``u = n`` for a sphere site).
+        Along the axis (no projection) the radial speed ``|P v|`` and an infinite mass (``inv_u = 0``).
+
+    Inside a zone (``|nearest - pos| < _TINY``): closing speed ``|v|`` and the smallest inverse mass over
+    all directions (``lambda_min(A)``), which bound both models (``normal`` is then -1: not used)."""
     diff = nearest - pos
     dist = np.sqrt(np.sum(diff * diff, axis=-1))
     inside = dist < _TINY
     n = diff / np.where(inside, 1.0, dist)[..., None]
     closing = np.sum(n * vel, axis=-1)
-    inv_m = np.einsum("...i,...ij,...j->...", n, A, n)
+    An = (A @ n[..., None])[..., 0]
+    inv_n = np.sum(n * An, axis=-1)
+    na, av = np.sum(n * axis, axis=-1), np.sum(axis * vel, axis=-1)
+    aAn, aAa = np.sum(axis * An, axis=-1), np.sum(axis * (A @ axis[..., None])[..., 0], axis=-1)
+    has_axis = np.sum(axis * axis, axis=-1) > 0.5
+    s2 = 1.0 - na * na
+    ok = has_axis & (s2 > 1e-12) & ~inside
+    along = has_axis & ~ok & ~inside
+    safe = np.where(ok, s2, 1.0)
+    radial = np.sqrt(np.maximum(np.sum(vel * vel, axis=-1) - av * av, 0.0))
+    normal = np.where(ok, (closing - na * av) / np.sqrt(safe), np.where(along, radial, closing))
+    inv_u = np.where(ok, (inv_n - 2.0 * na * aAn + na * na * aAa) / safe, np.where(along, 0.0, inv_n))
     if inside.any():
         closing = np.where(inside, np.linalg.norm(vel, axis=-1), closing)
-        lam = np.linalg.eigvalsh(A[inside])[..., 0]
-        inv_m = inv_m.copy()
-        inv_m[inside] = np.maximum(lam, 0.0)
-    return np.maximum(dist - radius, 0.0), closing, np.maximum(inv_m, 0.0)
+        inv_n = inv_n.copy()
+        inv_n[inside] = np.linalg.eigvalsh(A[inside])[..., 0]
+        normal = np.where(inside, -1.0, normal)
+    return {"distance": np.maximum(dist - radius, 0.0), "closing": closing, "inv_n": np.maximum(inv_n, 0.0),
+            "inv_u": np.maximum(inv_u, 0.0), "normal": normal}
+
+
+def _pfl_closing(pairs: _Pairs, ap: dict):
+    """The PFL-safe speed as a closing speed (..., S): the smaller of the point model (``n . v`` at most
+    v_PFL(m along n)) and the link model (``u . v`` at most v_PFL(m along u), i.e. ``n . v`` at most
+    v_PFL(u) (n . v)/(u . v)). Pairs that do not close in keep the point model's value."""
+    vp_n = _pfl_speed(pairs, ap["inv_n"])
+    vp_u = _pfl_speed(pairs, ap["inv_u"])
+    normal, closing = ap["normal"], ap["closing"]
+    valid = (normal > 0) & (closing > 0)
+    c_u = np.where(valid, vp_u * closing / np.where(valid, normal, 1.0), np.inf)
+    return np.minimum(vp_n, c_u)
 
 
 def closing_state(robot, q, dq, zone, spec: SafetySpec, separation: SeparationModel | None = None):
@@ -707,18 +764,21 @@ def closing_state(robot, q, dq, zone, spec: SafetySpec, separation: SeparationMo
     Returns
     -------
     dict of ndarray (N, S)
-        ``distance`` [m], ``closing_speed`` [m/s or per unit sdot], ``pfl_speed`` [m/s], ``allowed_speed``
-        [m/s], ``inverse_mass`` [1/kg] and ``sites`` (tuple).
+        ``distance`` [m], ``closing_speed`` [m/s or per unit sdot], ``pfl_speed`` (the PFL-safe contact
+        speed as a closing speed) [m/s], ``allowed_speed`` [m/s], ``inverse_mass`` along the approach
+        [1/kg], ``normal_speed`` and ``inverse_mass_normal`` along the link collision normal, and
+        ``sites`` (tuple).
     """
     m = _model(separation)
     q = _finite_array("q", q, (None, robot.nq))
     dq = _finite_array("dq", dq, (None, robot.nq))
     pairs = _pairs(robot, spec, zone.body_region)
-    pos, vel, A = _site_states(robot, q, dq, pairs.sites)
-    dist, closing, inv_m = _approach(pos, vel, A, zone.nearest(pos), pairs.radius)
-    vp = _pfl_speed(pairs, inv_m)
-    return {"sites": pairs.sites, "distance": dist, "closing_speed": closing, "pfl_speed": vp,
-            "allowed_speed": _allowed(m, dist, vp), "inverse_mass": inv_m}
+    pos, vel, A, axis = _site_states(robot, q, dq, pairs.sites)
+    ap = _approach(pos, vel, A, axis, zone.nearest(pos), pairs.radius)
+    vp = _pfl_closing(pairs, ap)
+    return {"sites": pairs.sites, "distance": ap["distance"], "closing_speed": ap["closing"], "pfl_speed": vp,
+            "allowed_speed": _allowed(m, ap["distance"], vp), "inverse_mass": ap["inv_n"],
+            "normal_speed": ap["normal"], "inverse_mass_normal": ap["inv_u"]}
 
 
 # ------------------------------------------------------------------------------------------ online
@@ -731,12 +791,14 @@ class _OverridePlan:
     parents: tuple          # supporting joints of the sites
     par: np.ndarray         # (S,) index into parents
     local: np.ndarray       # (S, 4, 1) homogeneous site points in the parent joint frames
+    axis: np.ndarray        # (S, 3, 1) unit link axes in the parent joint frames (0: sphere site)
     rows0: np.ndarray       # (S, 3, 6) [I, 0]: the site Jacobian rows before the -[x]x block
     mask: np.ndarray        # (S, 1, nv) joints that move each site
     two_e: np.ndarray       # (S, 1) 2 (1 - MARGIN) E* (one region per site) [J]
     two_e_mh: np.ndarray    # (S, 1) 2 (1 - MARGIN) E* / M_h [m^2/s^2]
     lower: tuple            # strict lower-triangle indices of M^-1
     one: np.ndarray         # (S, 1) ones
+    positive_pfl: bool      # every site's v_PFL > 0 in every direction (free body part: M_h finite)
 
     def two_radius_a(self, a, margin):
         """(S, 1) 2 a (radius + C + Z_d + Z_r): the gap is 2 a D = 2 a |p - x| - this."""
@@ -747,40 +809,44 @@ _FI, _FJ = np.array([0, 1, 2, 0, 0, 1]), np.array([0, 1, 2, 1, 2, 2])  # point f
 
 
 def _coefficients():
-    """(22, 30) map from per-site ``g = (x, v, B, Bx, |x|^2, x.v, x^T B x, 1)`` to the coefficients of the
-    three quadratic forms ``|p - x|^2``, ``(p - x).v``, ``(p - x)^T B (p - x)`` (B symmetric) over the point
-    features ``(p_i p_j for ij = 00, 11, 22, 01, 02, 12; p_0, p_1, p_2; 1)``."""
-    W = np.zeros((22, 3, 10))
-    X, V, B, BX, XX, XV, XBX, ONE = 0, 3, 6, 15, 18, 19, 20, 21
+    """(30, 50) map from per-site ``g = (x, v, B, Bx, |x|^2, x.v, x^T B x, 1, a, Ba, a.x, (Ba).x)`` to the
+    coefficients of five forms in the point p over its features ``(p_i p_j for ij = 00, 11, 22, 01, 02, 12;
+    p_0, p_1, p_2; 1)``: ``|p - x|^2``, ``(p - x).v``, ``(p - x)^T B (p - x)`` (B symmetric),
+    ``a.(p - x)`` and ``(B a).(p - x)``."""
+    W = np.zeros((30, 5, 10))
+    X, V, B, BX, XX, XV, XBX, ONE, AX_, BA, AXX, BAX = 0, 3, 6, 15, 18, 19, 20, 21, 22, 25, 28, 29
     W[ONE, 0, 0:3] = 1.0                      # |p|^2 - 2 x.p + |x|^2
     W[XX, 0, 9] = 1.0
     for k in range(3):
         W[X + k, 0, 6 + k] = -2.0
         W[V + k, 1, 6 + k] = 1.0              # v.p - x.v
         W[BX + k, 2, 6 + k] = -2.0            # p^T B p - 2 (B x).p + x^T B x
+        W[AX_ + k, 3, 6 + k] = 1.0            # a.p - a.x
+        W[BA + k, 4, 6 + k] = 1.0             # (B a).p - (B a).x
     W[XV, 1, 9] = -1.0
     for f, (i, j) in enumerate(zip(_FI, _FJ)):
         W[B + 3 * i + j, 2, f] = 1.0 if i == j else 2.0
     W[XBX, 2, 9] = 1.0
-    return W.reshape(22, 30)
+    W[AXX, 3, 9] = -1.0
+    W[BAX, 4, 9] = -1.0
+    return W.reshape(30, 50)
 
 
 _COEF = _coefficients()
 
 
-
-
 def _plan(robot, spec) -> _OverridePlan:
     pairs = _pairs(robot, spec)
-    parents, par, local, mask = _layout(robot, pairs.sites)
+    parents, par, local, axis, mask = _layout(robot, pairs.sites)
     n = len(pairs.sites)
     rows0 = np.zeros((n, 3, 6))
     rows0[:, :, :3] = np.eye(3)
     one = pairs.energy.shape[1] == 1
     two_e = 2.0 * pairs.energy[:, :1] if one else None
     two_e_mh = two_e * pairs.inv_human_mass[:, :1] if one else None
-    return _OverridePlan(pairs, tuple(parents), par, local, rows0, mask[:, None, :],
-                         two_e, two_e_mh, np.tril_indices(robot.model.nv, -1), np.ones((n, 1)))
+    return _OverridePlan(pairs, tuple(parents), par, local, axis, rows0, mask[:, None, :],
+                         two_e, two_e_mh, np.tril_indices(robot.model.nv, -1), np.ones((n, 1)),
+                         bool(one and np.all(two_e_mh > 0)))
 
 
 @lru_cache(maxsize=32)
@@ -853,43 +919,49 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
     J = (rows @ Jw) * plan.mask                                   # (S,3,nv) = (J_lin - [x]x J_ang) diag(mask)
     v = J @ qd                                                    # (S,3) site velocities
     A = (J @ Minv) @ J.transpose(0, 2, 1)                         # (S,3,3) J M^-1 J^T
-    # every (site, point) quantity below is a quadratic form in the point p: one (3S x 10) @ (10 x P)
-    # product gives |p - x|^2, (p - x) . v and 2 E* (p - x)^T A (p - x) for all pairs, from the features
-    # (p_i p_j, p_i, 1) of the points and per-site coefficients that are linear in (x, v, A, Ax) and
-    # the three scalars (|x|^2, x.v, x^T A x) (matrix _COEF)
+    # every (site, point) quantity below is a linear or quadratic form in the point p: one (5S x 10) @ (10 x P)
+    # product gives them for all pairs, from the features (p_i p_j, p_i, 1) of the points and per-site
+    # coefficients linear in g (matrix _COEF); B = 2 E* A when each site has one body region (then B-forms
+    # are v_PFL^2 terms directly), else A
     n_s = x.shape[0]
     hT = h.T
     F = np.concatenate([hT[_FI] * hT[_FJ], hT, np.ones((1, h.shape[0]))])       # (10,P)
-    A2 = A * plan.two_e[:, :, None] if plan.two_e is not None else A          # 2 E* A (one region per site)
-    Ax = (A2 @ x[:, :, None])[..., 0]
-    X3 = np.stack([x, v, Ax])                                                   # (3,S,3)
-    g = np.concatenate([x, v, A2.reshape(n_s, 9), Ax, (X3 * x).sum(axis=2).T, plan.one], axis=1)  # (S,22)
-    d2, dv, dAd = ((g @ _COEF).reshape(3 * n_s, 10) @ F).reshape(n_s, 3, -1).transpose(1, 0, 2)
+    B = A * plan.two_e[:, :, None] if plan.two_e is not None else A
+    ax = (H[plan.par, :3, :3] @ plan.axis)[..., 0]                              # (S,3) world link axes
+    Bx, Ba = (B @ np.stack([x, ax], axis=2)).transpose(2, 0, 1)                # (S,3) each
+    X5 = np.stack([x, v, Bx, ax, Ba])                                           # (5,S,3)
+    sc = (X5 * x).sum(axis=2)                                                   # |x|^2, v.x, x^T B x, a.x, (Ba).x
+    g = np.concatenate([x, v, B.reshape(n_s, 9), Bx, sc[:3].T, plan.one, ax, Ba, sc[3:].T], axis=1)  # (S,30)
+    coef = (g @ _COEF).reshape(n_s, 5, 10).transpose(1, 0, 2).reshape(5 * n_s, 10)  # form-major rows
+    d2, dv, dBd, da, daB = (coef @ F).reshape(5, n_s, -1)                        # each (S,P), contiguous
     if d2.min() < _NEAR * _NEAR:  # a point on (or within 0.1 mm of) a site: exact, slower path
-        diff = h[None, :, :] - x[:, None, :]
-        shape = diff.shape
-        dist, closing, inv_m = _approach(np.broadcast_to(x[:, None], shape), np.broadcast_to(v[:, None], shape),
-                                         np.broadcast_to(A[:, None], shape + (3,)), np.broadcast_to(h[None], shape),
-                                         plan.pairs.radius[:, None])
-        dist = dist + plan.pairs.radius[:, None]  # radius taken off below, as on the fast path
-        if pfl and plan.two_e is not None:
-            vp2 = plan.two_e * inv_m + plan.two_e_mh
+        shape = (n_s, h.shape[0], 3)
+        ap = _approach(np.broadcast_to(x[:, None], shape), np.broadcast_to(v[:, None], shape),
+                       np.broadcast_to(A[:, None], shape + (3,)), np.broadcast_to(ax[:, None], shape),
+                       np.broadcast_to(h[None], shape), plan.pairs.radius[:, None])
+        dist, closing = ap["distance"] + plan.pairs.radius[:, None], ap["closing"]  # radius taken off below
+        vp = _pfl_closing(plan.pairs, {k: val.T for k, val in ap.items()}).T if pfl else 0.0  # sites last
     else:
         dist = np.sqrt(d2)
         closing = dv / dist                                          # n . v
-        if pfl and plan.two_e is not None:
-            vp2 = np.maximum(dAd / d2, 0.0) + plan.two_e_mh         # 2 E* (1/m(n) + 1/M_h) = v_PFL^2
-        elif pfl:
-            inv_m = np.maximum(dAd / d2, 0.0)
-    if closing.max() <= 0:
-        return 1.0
-    if not pfl:
-        vp2 = vp = 0.0
-    elif plan.two_e is not None:
-        vp = np.sqrt(vp2)
-    else:
-        vp = _pfl_speed(plan.pairs, inv_m)
-        vp2 = vp * vp
+        if pfl:
+            # link model: u = n projected across the axis; with s = a.(p - x), w = |P(p - x)|^2 = d^2 - s^2:
+            # u.v = (v.(p - x) - s a.v)/sqrt(w), u^T B u = ((p-x)^T B (p-x) - 2 s a^T B (p-x) + s^2 a^T B a)/w, and
+            # the link model's closing-speed limit squared is v_PFL(u)^2 (c / u.v)^2 = v_PFL(u)^2 dv^2 w/(d^2 (u.v w')^2)
+            av = (ax * v).sum(axis=1)[:, None]
+            aBa = (ax * Ba).sum(axis=1)[:, None]
+            w = np.maximum(d2 - da * da, 1e-30)
+            nn = dv - da * av                                        # (u . v) sqrt(w)
+            if plan.two_e is not None:
+                vn2 = dBd / d2 + plan.two_e_mh                      # v_PFL(n)^2
+                vu2 = (dBd - da * (2.0 * daB - da * aBa)) / w + plan.two_e_mh
+            else:
+                vn2 = _pfl_speed(plan.pairs, np.maximum(dBd / d2, 0.0).T).T ** 2
+                vu2 = _pfl_speed(plan.pairs, np.maximum((dBd - da * (2.0 * daB - da * aBa)) / w, 0.0).T).T ** 2
+            cu2 = vu2 * (dv * dv) * w / (d2 * (nn * nn))
+            vp = np.sqrt(np.maximum(np.where((nn > 0) & (dv > 0), np.minimum(vn2, cu2), vn2), 0.0))
+        else:
+            vp = 0.0
     if m.stopping is None:
         # v_allow = max(v_PFL, sqrt(b^2 + K) - b), b^2 + K = (v_PFL + v_h)^2 + a^2 T_r^2 + 2 a D (module docstring)
         a, vh, tr = m.deceleration, m.human_speed, m.reaction_time
@@ -899,7 +971,9 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
         va = np.maximum(vp, np.sqrt((vp + vh) ** 2 + (two_a_gap + base)) - b)
     else:
         va = _allowed(m, np.maximum(dist - plan.pairs.radius[:, None], 0.0), np.broadcast_to(vp, dist.shape))
-    worst = (closing / np.maximum(va, 1e-300)).max()                # largest closing speed / v_allow
+    if not (pfl and plan.positive_pfl):  # v_allow may be 0 (no PFL, or a clamped contact): no 0/0
+        va = np.maximum(va, 1e-300)
+    worst = (closing / va).max()                                    # largest closing speed / v_allow
     if worst <= 1.0:
         return 1.0
     return 0.0 if worst > 1e200 else float(1.0 / worst)
@@ -1025,7 +1099,7 @@ def _zones(zones):
 
 
 def _evaluate(robot, q, dq, spec, zones, m, pfl):
-    """Per zone: (pairs, distance, closing, v_PFL, v_allow, inverse mass), arrays (N, S)."""
+    """Per zone: (pairs, approach quantities (:func:`_approach`), v_PFL as a closing speed, v_allow), (N, S)."""
     out = []
     cache = {}
     for z in zones:
@@ -1033,10 +1107,10 @@ def _evaluate(robot, q, dq, spec, zones, m, pfl):
         key = pairs.sites
         if key not in cache:
             cache[key] = _site_states(robot, q, dq, pairs.sites)
-        pos, vel, A = cache[key]
-        dist, closing, inv_m = _approach(pos, vel, A, z.nearest(pos), pairs.radius)
-        vp = _pfl_speed(pairs, inv_m) if pfl else np.zeros_like(dist)
-        out.append((pairs, dist, closing, vp, _allowed(m, dist, vp), inv_m))
+        pos, vel, A, axis = cache[key]
+        ap = _approach(pos, vel, A, axis, z.nearest(pos), pairs.radius)
+        vp = _pfl_closing(pairs, ap) if pfl else np.zeros_like(ap["distance"])
+        out.append((pairs, ap, vp, _allowed(m, ap["distance"], vp)))
     return out
 
 
@@ -1064,7 +1138,8 @@ def certify(robot, trajectory: Trajectory, spec: SafetySpec, zones, separation: 
     interval = np.clip(np.searchsorted(trajectory.gridpoints, s, side="right") - 1, 0, trajectory.times.size - 2)
     worst_interval = np.zeros(trajectory.times.size - 1)
     reports = []
-    for z, name, (pairs, dist, closing, vp, va, inv_m) in zip(zones, names, _evaluate(robot, q, qd, spec, zones, m, pfl)):
+    for z, name, (pairs, ap, vp, va) in zip(zones, names, _evaluate(robot, q, qd, spec, zones, m, pfl)):
+        dist, closing = ap["distance"], ap["closing"]
         c = np.maximum(closing, 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = np.where(c > 0, c / np.where(va > 0, va, 0.0), 0.0)
@@ -1073,14 +1148,18 @@ def certify(robot, trajectory: Trajectory, spec: SafetySpec, zones, separation: 
         if over.any():
             np.maximum.at(worst_interval, interval[over.any(axis=1)], np.max(np.where(over, ratio, 0.0), axis=1)[over.any(axis=1)])
         vc = contact_speed(c, dist, m)
+        # the same contact seen by the link model: speed along u scales with the closing speed
+        with np.errstate(divide="ignore", invalid="ignore"):
+            vc_u = np.where((ap["normal"] > 0) & (c > 0), vc * ap["normal"] / np.where(c > 0, c, 1.0), 0.0)
         for j, site in enumerate(pairs.sites):
             i = int(np.argmax(ratio[:, j]))
             f_ratio = p_ratio = 0.0
             if pfl:
-                for r, hz in enumerate(pairs.hazards[j]):
-                    res = vs.peak(hz.contact, 1.0 / np.maximum(inv_m[:, j], 1e-300), hz.human_mass, vc[:, j])
-                    f_ratio = max(f_ratio, float(np.max(np.asarray(res.force) / hz.force_limit)))
-                    p_ratio = max(p_ratio, float(np.max(np.asarray(res.pressure) / hz.pressure_limit)))
+                for hz in pairs.hazards[j]:
+                    for inv, speed in ((ap["inv_n"], vc), (ap["inv_u"], vc_u)):
+                        res = vs.peak(hz.contact, 1.0 / np.maximum(inv[:, j], 1e-300), hz.human_mass, speed[:, j])
+                        f_ratio = max(f_ratio, float(np.max(np.asarray(res.force) / hz.force_limit)))
+                        p_ratio = max(p_ratio, float(np.max(np.asarray(res.pressure) / hz.pressure_limit)))
             ok = (not over[:, j].any()) and f_ratio <= 1.0 and p_ratio <= 1.0
             reports.append(ZoneReport(site=site, zone=name, speed_ratio=float(ratio[i, j]), worst_time=float(t[i]),
                                       worst_gamma=float(gamma[i]), worst_distance=float(dist[i, j]),
@@ -1147,7 +1226,8 @@ def retime(robot, waypoints, spec: SafetySpec, zones, *, separation: SeparationM
     q, dq = path(grid), path(grid, 1)
     x_upper = np.full(grid.size, np.inf)
     where = [None] * grid.size
-    for z, (pairs, dist, closing, vp, va, _) in zip(zones, _evaluate(robot, q, dq, spec, zones, m, pfl)):
+    for z, (pairs, ap, vp, va) in zip(zones, _evaluate(robot, q, dq, spec, zones, m, pfl)):
+        dist, closing = ap["distance"], ap["closing"]
         with np.errstate(divide="ignore", invalid="ignore"):
             bound = np.where(closing > 0, (1.0 - MARGIN) * (va / np.where(closing > 0, closing, 1.0)) ** 2, np.inf)
         j = np.argmin(bound, axis=1)

@@ -221,20 +221,26 @@ def test_zone_bad_input():
 # ---------------------------------------------------------------------------------- independent kinematics
 
 def site_state(robot, q, qd, site_name):
-    """Site point, velocity and J M^-1 J^T (3x3) from pinocchio crba and computeFrameJacobian, per row of q."""
+    """Site point, velocity, J M^-1 J^T (3x3) and world link axis from pinocchio crba and
+    computeFrameJacobian, per row of q."""
     model = robot.model
     data = model.createData()
-    fid = model.getFrameId(robot.sites[site_name].frame)
+    site = robot.sites[site_name]
+    fid = model.getFrameId(site.frame)
     n = q.shape[0]
-    pos, vel, lam = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3))
+    pos, vel, lam, axis = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3)), np.zeros((n, 3))
     for k in range(n):
         M = pin.crba(model, data, q[k])
         M = np.triu(M) + np.triu(M, 1).T
         J = pin.computeFrameJacobian(model, data, q[k], fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-        pos[k] = pin.updateFramePlacement(model, data, fid).translation
+        placement = pin.updateFramePlacement(model, data, fid)
+        pos[k] = placement.translation
         vel[k] = J @ qd[k]
         lam[k] = J @ np.linalg.solve(M, J.T)
-    return pos, vel, lam
+        if site.axis is not None:
+            a = placement.rotation @ site.axis
+            axis[k] = a / np.linalg.norm(a)
+    return pos, vel, lam, axis
 
 
 def independent_allowed(d, vp, m):
@@ -255,6 +261,19 @@ def independent_pfl_speed(lam, n, spec, robot, site, inv_m=None):
     if inv_m is None:
         inv_m = np.einsum("...i,...ij,...j->...", n, lam, n)
     return np.min([np.sqrt(2 * (1 - MARGIN) * h.energy_budget * (inv_m + 1 / h.human_mass)) for h in hz], axis=0)
+
+
+def independent_pfl_closing(lam, n, vel, axis, spec, robot, site):
+    """The PFL-safe speed as a closing speed: min of the point model along n and the link model (n projected
+    across the link axis, normalised, as the planner's fixed mode), per row."""
+    vp_n = independent_pfl_speed(lam, n, spec, robot, site)
+    u = n - np.sum(n * axis, axis=-1, keepdims=True) * axis
+    u = u / np.linalg.norm(u, axis=-1, keepdims=True)
+    vp_u = independent_pfl_speed(lam, u, spec, robot, site)
+    closing, normal = np.sum(n * vel, axis=-1), np.sum(u * vel, axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        link = np.where((normal > 0) & (closing > 0), vp_u * closing / normal, np.inf)
+    return np.minimum(vp_n, link)
 
 
 @pytest.fixture(scope="module")
@@ -304,12 +323,12 @@ def test_override_keeps_every_pair_within_allowed_speed(many_sites, seed):
         assert 0.0 <= k <= 1.0
         worst = 0.0
         for site in spec.sites:
-            pos, vel, lam = (a[0] for a in site_state(robot, q[None], qd[None], site))
+            pos, vel, lam, axis = (a[0] for a in site_state(robot, q[None], qd[None], site))
             diff = pts - pos
             dist = np.linalg.norm(diff, axis=1)
             n = diff / dist[:, None]
             closing = n @ vel
-            vp = independent_pfl_speed(lam, n, spec, robot, site) if pfl else np.zeros(len(pts))
+            vp = independent_pfl_closing(lam, n, vel, axis, spec, robot, site) if pfl else np.zeros(len(pts))
             va = independent_allowed(np.maximum(dist - robot.sites[site].impactor.radius, 0.0), vp, m)
             assert np.all(k * closing <= va * (1 + 1e-9) + 1e-12), (site, pfl)
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -322,7 +341,7 @@ def test_override_keeps_every_pair_within_allowed_speed(many_sites, seed):
 
 def test_override_zero_inside_protective_distance_without_pfl(robot):
     qd = 0.5 * (Q1 - Q0)
-    pos, vel, lam = (a[0] for a in site_state(robot, Q0[None], qd[None], "C"))
+    pos, vel, lam, axis = (a[0] for a in site_state(robot, Q0[None], qd[None], "C"))
     m = ssm.DEFAULT_SEPARATION
     u = vel / np.linalg.norm(vel)
     inside = clause_distance(0.0, m) - 0.1 + robot.sites["C"].impactor.radius  # within S_p even at zero speed
@@ -330,9 +349,10 @@ def test_override_zero_inside_protective_distance_without_pfl(robot):
     assert ssm.speed_override(robot, Q0, qd, [person], SPEC, pfl=False) == 0.0
     # with PFL the robot may still close in at the PFL-safe speed of that contact
     k = ssm.speed_override(robot, Q0, qd, [person], SPEC)
-    vp = independent_pfl_speed(lam, u, SPEC, robot, "C")
+    vp = independent_pfl_closing(lam, u, vel, axis, SPEC, robot, "C")
     assert 0 < k < 1
     assert k * np.linalg.norm(vel) <= vp * (1 + 1e-9)
+    assert vp < independent_pfl_speed(lam, u, SPEC, robot, "C")  # the link model is the stricter one here
     # a person on a site: the whole speed counts, the largest effective mass over all directions
     k_on = ssm.speed_override(robot, Q0, qd, [pos], SPEC)
     lam_min = np.linalg.eigvalsh(lam)[0]
@@ -381,12 +401,12 @@ def test_offline_retime_never_exceeds_allowed_speed(robot, waypoints, distance, 
     zone = operator(distance)
     worst = 0.0
     for site in SPEC.sites:
-        pos, vel, lam = site_state(robot, q, qd, site)
+        pos, vel, lam, axis = site_state(robot, q, qd, site)
         diff = zone.nearest(pos) - pos
         dist = np.linalg.norm(diff, axis=1)
         n = diff / dist[:, None]
         closing = np.sum(n * vel, axis=1)
-        vp = independent_pfl_speed(lam, n, SPEC, robot, site) if pfl else np.zeros(t.size)
+        vp = independent_pfl_closing(lam, n, vel, axis, SPEC, robot, site) if pfl else np.zeros(t.size)
         va = independent_allowed(np.maximum(dist - robot.sites[site].impactor.radius, 0.0), vp, m)
         ratio = np.where(closing > 0, closing / va, 0.0)
         i = int(np.argmax(ratio))
