@@ -792,12 +792,14 @@ class _OverridePlan:
     par: np.ndarray         # (S,) index into parents
     local: np.ndarray       # (S, 4, 1) homogeneous site points in the parent joint frames
     axis: np.ndarray        # (S, 3, 1) unit link axes in the parent joint frames (0: sphere site)
+    point_axis: np.ndarray  # (S, 4, 2) [homogeneous point, axis with w = 0]: one product gives both in the world
     rows0: np.ndarray       # (S, 3, 6) [I, 0]: the site Jacobian rows before the -[x]x block
     mask: np.ndarray        # (S, 1, nv) joints that move each site
     two_e: np.ndarray       # (S, 1) 2 (1 - MARGIN) E* (one region per site) [J]
     two_e_mh: np.ndarray    # (S, 1) 2 (1 - MARGIN) E* / M_h [m^2/s^2]
     lower: tuple            # strict lower-triangle indices of M^-1
     one: np.ndarray         # (S, 1) ones
+    two_e3: np.ndarray      # (S, 1, 1) two_e, to scale (S, 3, 3) matrices
     positive_pfl: bool      # every site's v_PFL > 0 in every direction (free body part: M_h finite)
 
     def two_radius_a(self, a, margin):
@@ -833,6 +835,8 @@ def _coefficients():
 
 
 _COEF = _coefficients()
+_SCALAR_ROWS = np.r_[0:3, 3:6, 15:18, 22:25, 25:28]  # x, v, B x, a, B a in g
+_SCALARS = np.array([18, 19, 20, 28, 29])           # their dot products with x
 
 
 def _plan(robot, spec) -> _OverridePlan:
@@ -844,8 +848,10 @@ def _plan(robot, spec) -> _OverridePlan:
     one = pairs.energy.shape[1] == 1
     two_e = 2.0 * pairs.energy[:, :1] if one else None
     two_e_mh = two_e * pairs.inv_human_mass[:, :1] if one else None
-    return _OverridePlan(pairs, tuple(parents), par, local, axis, rows0, mask[:, None, :],
+    point_axis = np.concatenate([local, np.concatenate([axis, np.zeros((n, 1, 1))], axis=1)], axis=2)
+    return _OverridePlan(pairs, tuple(parents), par, local, axis, point_axis, rows0, mask[:, None, :],
                          two_e, two_e_mh, np.tril_indices(robot.model.nv, -1), np.ones((n, 1)),
+                         None if two_e is None else two_e[:, :, None],
                          bool(one and np.all(two_e_mh > 0)))
 
 
@@ -913,7 +919,8 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
     if h.shape[0] == 0:
         return 1.0
     Minv, Jw, H = _pinocchio_pass(robot, q, plan.parents, plan.lower)
-    x = (H[plan.par] @ plan.local)[:, :3, 0]                      # (S,3) site points
+    XA = (H[plan.par] @ plan.point_axis)[:, :3]                   # (S,3,2) site points and world link axes
+    x, ax = XA[..., 0], XA[..., 1]
     rows = plan.rows0.copy()
     rows.reshape(-1, 18)[:, _SKEW_FLAT] = x[:, _SKEW_COLS] * _SKEW_SIGN
     J = (rows @ Jw) * plan.mask                                   # (S,3,nv) = (J_lin - [x]x J_ang) diag(mask)
@@ -926,12 +933,14 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
     n_s = x.shape[0]
     hT = h.T
     F = np.concatenate([hT[_FI] * hT[_FJ], hT, np.ones((1, h.shape[0]))])       # (10,P)
-    B = A * plan.two_e[:, :, None] if plan.two_e is not None else A
-    ax = (H[plan.par, :3, :3] @ plan.axis)[..., 0]                              # (S,3) world link axes
-    Bx, Ba = (B @ np.stack([x, ax], axis=2)).transpose(2, 0, 1)                # (S,3) each
-    X5 = np.stack([x, v, Bx, ax, Ba])                                           # (5,S,3)
-    sc = (X5 * x).sum(axis=2)                                                   # |x|^2, v.x, x^T B x, a.x, (Ba).x
-    g = np.concatenate([x, v, B.reshape(n_s, 9), Bx, sc[:3].T, plan.one, ax, Ba, sc[3:].T], axis=1)  # (S,30)
+    B = A * plan.two_e3 if plan.two_e is not None else A
+    BXA = B @ XA                                                                # (S,3,2): B x, B a
+    Bx, Ba = BXA[..., 0], BXA[..., 1]
+    g = np.empty((n_s, 30))
+    g[:, 0:3], g[:, 3:6], g[:, 6:15], g[:, 15:18], g[:, 21] = x, v, B.reshape(n_s, 9), Bx, 1.0
+    g[:, 22:25], g[:, 25:28] = ax, Ba
+    # |x|^2, x.v, x^T B x, a.x, (B a).x from the entries just written
+    g[:, _SCALARS] = (g[:, _SCALAR_ROWS].reshape(n_s, 5, 3) @ x[:, :, None])[..., 0]
     coef = (g @ _COEF).reshape(n_s, 5, 10).transpose(1, 0, 2).reshape(5 * n_s, 10)  # form-major rows
     d2, dv, dBd, da, daB = (coef @ F).reshape(5, n_s, -1)                        # each (S,P), contiguous
     if d2.min() < _NEAR * _NEAR:  # a point on (or within 0.1 mm of) a site: exact, slower path
@@ -951,15 +960,19 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
             av = (ax * v).sum(axis=1)[:, None]
             aBa = (ax * Ba).sum(axis=1)[:, None]
             w = np.maximum(d2 - da * da, 1e-30)
-            nn = dv - da * av                                        # (u . v) sqrt(w)
+            nn = np.maximum(dv - da * av, 0.0)                       # (u . v) sqrt(w), 0 where u . v <= 0
+            c2 = closing * closing
             if plan.two_e is not None:
                 vn2 = dBd / d2 + plan.two_e_mh                      # v_PFL(n)^2
                 vu2 = (dBd - da * (2.0 * daB - da * aBa)) / w + plan.two_e_mh
             else:
                 vn2 = _pfl_speed(plan.pairs, np.maximum(dBd / d2, 0.0).T).T ** 2
                 vu2 = _pfl_speed(plan.pairs, np.maximum((dBd - da * (2.0 * daB - da * aBa)) / w, 0.0).T).T ** 2
-            cu2 = vu2 * (dv * dv) * w / (d2 * (nn * nn))
-            vp = np.sqrt(np.maximum(np.where((nn > 0) & (dv > 0), np.minimum(vn2, cu2), vn2), 0.0))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                cu2 = vu2 * c2 * w / (nn * nn)                       # inf where u . v <= 0: no link limit
+            # pairs that do not close in (dv <= 0) cannot bind whatever their v_PFL
+            vp2 = np.minimum(vn2, cu2)
+            vp = np.sqrt(vp2 if plan.positive_pfl else np.maximum(np.nan_to_num(vp2, nan=0.0), 0.0))
         else:
             vp = 0.0
     if m.stopping is None:
@@ -967,8 +980,9 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
         a, vh, tr = m.deceleration, m.human_speed, m.reaction_time
         b = a * tr + vh
         base = (a * tr) ** 2
-        two_a_gap = np.maximum((2.0 * a) * dist - plan.two_radius_a(a, m.margin), 0.0)
-        va = np.maximum(vp, np.sqrt((vp + vh) ** 2 + (two_a_gap + base)) - b)
+        # 2 a D + a^2 T_r^2 = max(2 a |p - x| - 2 a (radius + margin), 0) + a^2 T_r^2
+        gap_base = np.maximum((2.0 * a) * dist + (base - plan.two_radius_a(a, m.margin)), base)
+        va = np.maximum(vp, np.sqrt((vp + vh) ** 2 + gap_base) - b)
     else:
         va = _allowed(m, np.maximum(dist - plan.pairs.radius[:, None], 0.0), np.broadcast_to(vp, dist.shape))
     if not (pfl and plan.positive_pfl):  # v_allow may be 0 (no PFL, or a clamped contact): no 0/0
