@@ -970,9 +970,10 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
                 vu2 = _pfl_speed(plan.pairs, np.maximum((dBd - da * (2.0 * daB - da * aBa)) / w, 0.0).T).T ** 2
             with np.errstate(divide="ignore", invalid="ignore"):
                 cu2 = vu2 * c2 * w / (nn * nn)                       # inf where u . v <= 0: no link limit
-            # pairs that do not close in (dv <= 0) cannot bind whatever their v_PFL
-            vp2 = np.minimum(vn2, cu2)
-            vp = np.sqrt(vp2 if plan.positive_pfl else np.maximum(np.nan_to_num(vp2, nan=0.0), 0.0))
+            # fmin: 0/0 (not closing in, c = u . v = 0) leaves the point model; pairs that do not close in
+            # (dv <= 0) cannot bind whatever their v_PFL
+            vp2 = np.fmin(vn2, cu2)
+            vp = np.sqrt(vp2 if plan.positive_pfl else np.maximum(vp2, 0.0))
         else:
             vp = 0.0
     if m.stopping is None:
