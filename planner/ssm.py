@@ -955,8 +955,8 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
         closing = dv / dist                                          # n . v
         if pfl:
             # link model: u = n projected across the axis; with s = a.(p - x), w = |P(p - x)|^2 = d^2 - s^2:
-            # u.v = (v.(p - x) - s a.v)/sqrt(w), u^T B u = ((p-x)^T B (p-x) - 2 s a^T B (p-x) + s^2 a^T B a)/w, and
-            # the link model's closing-speed limit squared is v_PFL(u)^2 (c / u.v)^2 = v_PFL(u)^2 dv^2 w/(d^2 (u.v w')^2)
+            # u.v = nn/sqrt(w), nn = v.(p - x) - s a.v; u^T B u = ((p-x)^T B (p-x) - 2 s a^T B (p-x) + s^2 a^T B a)/w;
+            # its closing-speed limit squared is v_PFL(u)^2 (c / u.v)^2 = v_PFL(u)^2 c^2 w / nn^2
             av = (ax * v).sum(axis=1)[:, None]
             aBa = (ax * Ba).sum(axis=1)[:, None]
             w = np.maximum(d2 - da * da, 1e-30)
