@@ -242,6 +242,10 @@ def summarise(rows):
     # where the safe retime loses to a baseline that is itself certified-safe (T_uniform), say so
     out["safe_slower_than_uniform"] = [f"{r['robot']}/{r['path']}/{r['region']}" for r in ok
                                        if r["T_safe"] > r["T_uniform"] * (1 + 1e-9)]
+    out["faster_than_safe"] = {
+        m: {"faster": int(sum(r[m] < r["T_safe"] * (1 - 1e-9) for r in ok)),
+            "faster_and_unsafe": int(sum(r[m] < r["T_safe"] * (1 - 1e-9) and not r[f"safe_{k}"] for r in ok))}
+        for m, k in (("T_kin", "kin"), ("T_uniform", "uniform"), ("T_250", "250"), ("T_iso", "iso"))}
     out["safe_slower_than_safe_baselines"] = [
         f"{r['robot']}/{r['path']}/{r['region']} ({m})" for r in ok for m, k in (("T_250", "250"), ("T_iso", "iso"))
         if r[f"safe_{k}"] and r["T_safe"] > r[m] * (1 + 1e-9)]
@@ -260,7 +264,9 @@ def write_markdown(path, meta, summary, rows):
     s, L = summary, []
     L.append("# Cycle-time loss against the alternatives\n")
     L.append(f"Produced by `{meta['command']}` on {meta['date']} ({meta['machine']}), "
-             f"{meta['wall_s']:.0f} s wall with {meta['workers']} worker processes. Seed {SEED}.\n")
+             f"{meta['wall_s']:.0f} s wall with {meta['workers']} worker processes (load average "
+             f"{meta['load_average_1_5_15_min_at_end'][0]:.2f} at the end). Seed {SEED}. The durations and ratios "
+             "are deterministic (no timing enters them).\n")
     L.append(f"Suite: {s['cases']} cases = {meta['n_paths']} paths ({meta['path_counts']}) x regions "
              f"{', '.join(REGIONS)}; TOPP-RA grid N = {meta['grid']} (uniform in the path parameter), robot joint "
              "limits (velocity pi rad/s, acceleration pi rad/s^2 assumed, see robots.ur). Free (transient) contact "
@@ -309,6 +315,9 @@ def write_markdown(path, meta, summary, rows):
     sb = s["safe_slower_than_safe_baselines"]
     L.append(f"- T_safe slower than a baseline that happened to be safe (T_250 or T_iso): {len(sb)} case(s)"
              + (": " + ", ".join(sb[:20]) + (" ..." if len(sb) > 20 else "") if sb else "") + ".")
+    fs = s["faster_than_safe"]
+    L.append("- Baselines faster than T_safe: " + "; ".join(
+        f"{m} in {fs[m]['faster']} case(s), {fs[m]['faster_and_unsafe']} of them unsafe" for m in fs) + ".")
     L.append(f"- T_250 is unsafe in {s['methods']['T_250']['unsafe']} of {s['evaluated']} cases and, where it is safe, "
              "usually much slower than needed; it ignores the effective mass and the body region.")
     L.append(f"- T_iso (Annex A linear spring) is unsafe under the nonlinear model in {s['methods']['T_iso']['unsafe']} "
@@ -392,6 +401,7 @@ def main(argv=None) -> None:
         counts[f"{rn} {kind}"] = counts.get(f"{rn} {kind}", 0) + 1
     meta = {"command": "python benchmarks/cycle_time.py" + (" " + " ".join(argv or sys.argv[1:])).rstrip(),
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": machine(), "wall_s": wall,
+            "load_average_1_5_15_min_at_end": list(os.getloadavg()),
             "workers": a.workers, "grid": a.grid, "seed": SEED, "n_paths": len(all_paths),
             "path_counts": ", ".join(f"{v} {k}" for k, v in counts.items()),
             "ref_subset": "UR5: paper and pick-and-place x all regions, first "

@@ -97,10 +97,12 @@ def write_markdown(path, meta, peak, plan, mem):
     q_energy = n_big / e[n_big]
     L = ["# Speed: exact model and certified retime\n",
          f"Produced by `python benchmarks/speed.py` on {meta['date']} ({meta['machine']}); medians of repeated "
-         "runs; this machine is shared (other work may run at the same time), so figures can vary by about 1.5x "
-         "between runs.\n",
+         "runs; this machine is shared (other work may run at the same time: load average "
+         f"{meta['load_average_1_5_15_min_at_start'][0]:.2f} at the start), so figures vary by up to about 2x between "
+         "runs; ratios measured in the same run vary less.\n",
          "## Exact peak evaluation (forehead preset, 37.5 mm cylinder, M_h = 4.4 kg)\n",
-         "| method | time | queries/s | vs energy method |", "|---|---|---|---|"]
+         "| method | time | queries/s | time per query vs the energy method's (1 000 000 vectorised) |",
+         "|---|---|---|---|"]
     for n, t in sorted(e.items()):
         L.append(f"| energy method (this project), {n:,} queries vectorised | {t * 1e3:.2f} ms | {n / t:,.0f} | 1 |")
     L.append(f"| adaptive time domain, scipy `solve_ivp` DOP853, 1 query | {peak['adaptive_s'] * 1e3:.1f} ms | "
@@ -144,7 +146,8 @@ def write_markdown(path, meta, peak, plan, mem):
 
 def main() -> None:
     t0 = time.perf_counter()
-    meta = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": vsensor_speed.machine()}
+    meta = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": vsensor_speed.machine(),
+            "load_average_1_5_15_min_at_start": list(os.getloadavg())}
     print(f"machine: {meta['machine']}\n\n# exact peak evaluation", flush=True)
     peak = vsensor_speed.measure()
     print("\n# retime with certification vs plain toppra", flush=True)
