@@ -49,9 +49,11 @@ ASSUMED, stated here and in each preset's ``source``:
       ``h``, the quasi-static (force-bound) energy budget is the Annex A energy whatever ``h``, and the
       transient budget grows with ``h`` (hand 0.283 J at 6 mm, 0.322 J at 8 mm; chest 0.800 J at 17 mm,
       0.977 J at 25 mm; upper arm 0.752 J at 15 mm, 0.934 J at 22 mm). For the chest this effective layer
-      is thicker than the presternal soft tissue seen in CT studies (about 11-13 mm over the sternal
-      body), because Table A.3's ``K`` is the compliance of the whole body region (chest wall included),
-      not of the skin alone.
+      is thicker than the presternal soft tissue seen by CT (skin to the sternal body 12.7 +- 3.3 mm,
+      Vojnosanitetski Pregled 76(2):186-191, 2019; subcutaneous fat over the sternal foramina
+      11.3 +- 5.1 mm, Ma et al., Clin. Anat. 2023, doi:10.1002/ca.24105 -- context only, not used),
+      because Table A.3's ``K`` is the compliance of the whole body region (chest wall included), not of
+      the skin alone.
     * surface radius: ASSUMED (no published value found). Its effect on the budgets is below 0.3 %
       (R = 25-100 mm for the hand, 150-300 mm for the chest, 50-100 mm for the upper arm), the larger
       radius being marginally the lower budget; the upper arm is a cylinder across the link (a link
@@ -225,7 +227,8 @@ CHEST = BodyRegion(
         "found; the radius changes the transient energy budget by < 0.01 %); h = 17 mm: assumed, an effective "
         "layer, the thinnest whole millimetre for which a neo-Hookean law can store the Annex A energy "
         "(Table A.3 K = 25 N/mm) at the force limit (thinner is conservative); anatomically the presternal soft "
-        "tissue is thinner (about 11-13 mm by CT), the standard's K also holds the chest wall's compliance; "
+        "tissue is thinner (about 11-13 mm by CT, see the module docstring), the standard's K also holds the chest "
+        "wall's compliance; "
         "neo-Hookean mu: assumed, calibrated to ISO/TS 15066 Annex A for a 37.5 mm cylinder"
     ),
 )
