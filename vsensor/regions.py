@@ -49,7 +49,7 @@ ASSUMED, stated here and in each preset's ``source``:
       ``h``, the quasi-static (force-bound) energy budget is the Annex A energy whatever ``h``, and the
       transient budget grows with ``h`` (hand 0.283 J at 6 mm, 0.322 J at 8 mm; chest 0.800 J at 17 mm,
       0.977 J at 25 mm; upper arm 0.752 J at 15 mm, 0.934 J at 22 mm). For the chest this effective layer
-      is thicker than the presternal soft tissue seen by CT (skin to the sternal body 12.7 +- 3.3 mm,
+      is thicker than the presternal soft tissue seen by CT (skin to a sternal-body foramen 12.7 +- 3.3 mm,
       Vojnosanitetski Pregled 76(2):186-191, 2019; subcutaneous fat over the sternal foramina
       11.3 +- 5.1 mm, Ma et al., Clin. Anat. 2023, doi:10.1002/ca.24105 -- context only, not used),
       because Table A.3's ``K`` is the compliance of the whole body region (chest wall included), not of
