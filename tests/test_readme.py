@@ -18,3 +18,7 @@ def test_readme_python_blocks_run():
     assert namespace["kin"].effective_mass.shape == (1000, 3)
     assert namespace["result"].certificate.passed
     assert namespace["t"][1] - namespace["t"][0] == 1 / 500
+    # the SSM example: a certified retime, and an override that slows the fast motion near the person
+    assert namespace["safe"].certificate.passed
+    assert 0.2 < namespace["k"] < 0.5
+    assert namespace["v"] == namespace["ssm"].allowed_speed(3.0, pfl_speed=0.2) > 0.2
