@@ -47,7 +47,7 @@ def cyl_on_sphere(d, mu, kind, h=H, rc=RC, rs=RS):
         if y2 <= 0:
             return 0.0
         return quad(lambda y: dens(max(b - sag(rs, x * x + y * y), 0.0) / h), 0.0, math.sqrt(y2),
-                    epsabs=0.0, epsrel=1e-11, limit=100)[0]
+                    epsabs=0.0, epsrel=1e-9, limit=100)[0]
 
     return 4.0 * LAM * quad(inner, 0.0, x_end, epsabs=0.0, epsrel=1e-10, limit=200)[0]
 
@@ -267,7 +267,7 @@ def crossed_cylinders(d, mu, kind, h, rc, ra):
         if b <= 0:
             return 0.0
         y_end = math.sqrt(2.0 * ra * b - b * b)
-        return quad(lambda y: dens(max(b - sag(ra, y * y), 0.0) / h), 0.0, y_end, epsabs=0.0, epsrel=1e-11,
+        return quad(lambda y: dens(max(b - sag(ra, y * y), 0.0) / h), 0.0, y_end, epsabs=0.0, epsrel=1e-9,
                     limit=100)[0]
 
     return 4.0 * LAM * quad(inner, 0.0, x_end, epsabs=0.0, epsrel=1e-10, limit=200)[0]
@@ -329,6 +329,9 @@ def test_added_preset_values(name):
 
 
 @pytest.mark.parametrize("name", list(ADDED))
+# quad's roundoff notice on the chest's kinked integrand (max(., 0) at the contact edge): the results are
+# checked against the Annex A target to 1e-5 below, which is what matters
+@pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")
 def test_added_calibration_rederived(name, added_mu):
     """Stored mu = calibrated mu rounded up (within 2 %); with the calibrated mu the independently
     integrated energy at the force limit is the Annex A energy F^2/(2K); the rounded-up (stiffer) preset
