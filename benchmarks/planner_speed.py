@@ -11,6 +11,9 @@ Run: ``python benchmarks/planner_speed.py``. :func:`measure` returns the rows (`
 
 from __future__ import annotations
 
+import statistics
+import time
+
 import numpy as np
 import toppra as ta
 import toppra.algorithm as algo
@@ -18,7 +21,6 @@ import toppra.constraint as constraint
 
 import robots
 from planner import SafetySpec, retime
-from _timing import median_time
 
 Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
 Q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
@@ -38,6 +40,21 @@ def _plain_toppra(robot, waypoints, n):
         return inst.compute_parameterization(0.0, 0.0)
 
     return run
+
+
+def _interleaved(plain, safe, repeat: int):
+    """Median wall times [s] of ``plain`` and ``safe`` called alternately ``repeat`` times (after one
+    warm-up call each), and the last result of ``safe``."""
+    plain(), safe()
+    t_plain, t_safe = [], []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        plain()
+        t1 = time.perf_counter()
+        out = safe()
+        t_safe.append(time.perf_counter() - t1)
+        t_plain.append(t1 - t0)
+    return statistics.median(t_plain), statistics.median(t_safe), out
 
 
 def setup(n_sites: int = 3):
@@ -66,8 +83,9 @@ def measure(cases=CASES, repeat_small: int = 5, repeat_large: int = 3, verbose: 
     for n, n_sites in cases:
         rob, waypoints, sp = setup(n_sites)
         repeat = repeat_small if n <= 1000 else repeat_large
-        t_plain, _ = median_time(_plain_toppra(rob, waypoints, n), repeat)
-        t_safe, res = median_time(lambda: retime(rob, waypoints, sp, gridpoints=n), repeat)
+        # interleaved (plain, retime) pairs, so that a burst of other work on the machine hits both alike
+        t_plain, t_safe, res = _interleaved(_plain_toppra(rob, waypoints, n),
+                                            lambda: retime(rob, waypoints, sp, gridpoints=n), repeat)
         row = {"N": n, "sites": n_sites, "repeat": repeat, "plain_toppra_s": t_plain, "retime_s": t_safe,
                "ratio": t_safe / t_plain, "iterations": res.iterations, "samples": res.certificate.samples,
                "T_kin": res.kinematic_duration, "T_safe": res.duration}

@@ -558,11 +558,15 @@ def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", hu
     n_pts, nv = q.shape[0], robot.model.nv
     normal_speed, mass = np.empty((n_pts, len(names))), np.empty((n_pts, len(names)))
     for cols, k, blocks in groups:
-        for slot, start, stop, rows in blocks:
-            out = rows @ Jl[slot]  # (N, rows, nv): one product per parent joint for all the sites it carries
+        n_g = cols.size
+        G = np.empty((n_pts, n_g * k, nv))  # P^T J_site, rows site-major, sites grouped by parent joint
+        A = np.empty((n_pts, n_g if k == 2 else 0, nv))  # a^T J_site along the link axis (cylinders)
+        for slot, start, stop, rows in blocks:  # per parent joint, one product for all the sites it carries
             n = stop - start
-            speed_b, mass_b = _plane_energy(out[:, :n * k], out[:, n * k:], dq, Minv, k, mode, human_mass)
-            normal_speed[:, cols[start:stop]], mass[:, cols[start:stop]] = speed_b, mass_b
+            np.matmul(rows[:n * k], Jl[slot], out=G[:, start * k:stop * k])
+            if k == 2:
+                np.matmul(rows[n * k:], Jl[slot], out=A[:, start:stop])
+        normal_speed[:, cols], mass[:, cols] = _plane_energy(G, A, dq, Minv, k, mode, human_mass)
     return normal_speed, mass
 
 
