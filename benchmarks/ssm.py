@@ -35,6 +35,7 @@ import toppra as ta
 import planner
 import robots
 from planner import ssm
+from planner.ssm import approach, override
 
 Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
 Q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
@@ -120,9 +121,9 @@ def override_speed(robot):
         spec = planner.SafetySpec(sites=names, body_region="forehead", contact="transient", limits="quasi-static")
         call = lambda: ssm.speed_override(rob, q, qd, pts, spec)
         runs = [median_us(call, 2000) for _ in range(5)]
-        plan = ssm._cached_plan(rob, spec)
+        plan = override._get_plan(rob, spec)
         lower = np.tril_indices(rob.model.nv, -1)
-        t_pin = median_us(lambda: ssm._pinocchio_pass(rob, q, plan.parents, lower), 2000)
+        t_pin = median_us(lambda: approach._pinocchio_pass(rob, q, plan.parents, lower), 2000)
         out[f"{n_sites}x50"] = {"median_us": statistics.median(runs), "runs_us": runs, "pinocchio_pass_us": t_pin,
                                 "override": call()}
         print(f"  {n_sites:>2} sites x 50 points: {statistics.median(runs):6.1f} us per call (median of 5 x 2000; runs "
@@ -176,8 +177,8 @@ def write(rows, speed):
             lines.append(f"| {key} | {v['median_us']:.0f} µs | {v['pinocchio_pass_us']:.0f} µs |")
     lines += ["", "Target: ≤ 100 µs for 20 sites × 50 points. Median of 5 runs × 2000 calls each. Machine state: a "
               f"1000-element numpy add took {speed['numpy_add_1000_us']:.2f} µs during this run (about 0.7 µs when "
-              "the machine is quiet; the figures scale with it: the call is about 70 numpy operations on small "
-              "arrays, not arithmetic-bound)."]
+              "the machine is quiet; the figures scale with it: the call is about 50 numpy operations on small "
+              "arrays plus a loop over the sites' parent joints for their placements, not arithmetic-bound)."]
     with open(os.path.join(HERE, "results", "ssm.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     try:

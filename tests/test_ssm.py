@@ -310,11 +310,14 @@ def test_override_is_one_when_nobody_is_near(robot):
     assert ssm.speed_override(robot, Q0, np.zeros(6), [[-0.3, -0.1, 0.45]], SPEC) == 1.0  # standing still
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(8))
 def test_override_keeps_every_pair_within_allowed_speed(many_sites, seed):
     robot, spec = many_sites
-    if seed >= 4:  # clamped contact (M_h = inf): v_PFL may vanish along blocked directions
+    if seed in (4, 5):  # clamped contact (M_h = inf): v_PFL may vanish along blocked directions
         spec = planner.SafetySpec(sites=spec.sites, body_region="hand", contact="quasi-static")
+    if seed >= 6:  # several exposed body regions: the smallest v_PFL over them
+        spec = planner.SafetySpec(sites=spec.sites, body_region=("forehead", "hand", "chest"), contact="transient",
+                                  limits="quasi-static")
     rng = np.random.default_rng(seed)
     q = Q0 + rng.uniform(-1.0, 1.0, 6)
     qd = rng.uniform(-2.0, 2.0, 6)

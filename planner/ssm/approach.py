@@ -1,0 +1,223 @@
+"""Site kinematics towards a person: per-configuration site points, velocities, ``J M^-1 J^T`` and link axes
+(one pinocchio pass each), the separation and closing speed along the line of approach, and the PFL-safe
+speed of the point and link contact models as a closing speed (see :mod:`planner.ssm`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from functools import lru_cache
+
+import numpy as np
+import pinocchio as pin
+
+from ..retime import MARGIN
+from ..spec import SafetySpec, resolve
+from ._validate import _finite_array
+from .separation import SeparationModel, _allowed, _model
+
+__all__ = ["closing_state"]
+
+_TINY = 1e-9  # [m] below this a site is taken as inside the zone (no direction)
+
+
+@dataclass(frozen=True)
+class _Pairs:
+    """Per site the body-region hazards of one exposure: budgets and masses, padded to R columns."""
+
+    sites: tuple
+    hazards: tuple          # (S, R) nested tuples of Hazard (None where padded)
+    energy: np.ndarray      # (S, R) (1 - MARGIN) E* [J], +inf where padded
+    inv_human_mass: np.ndarray  # (S, R) 1/M_h [1/kg]
+    radius: np.ndarray      # (S,) impactor radius [m]
+
+
+def _pairs(robot, spec: SafetySpec, body_region=None) -> _Pairs:
+    if not isinstance(spec, SafetySpec):
+        raise ValueError(f"spec must be a planner.SafetySpec, got {type(spec).__name__}")
+    sp = spec if body_region is None else replace(spec, body_region=body_region)
+    hazards = resolve(sp, robot)
+    sites = tuple(dict.fromkeys(h.site for h in hazards))
+    per = [[h for h in hazards if h.site == s] for s in sites]
+    R = max(len(p) for p in per)
+    E = np.full((len(sites), R), np.inf)
+    inv_mh = np.zeros((len(sites), R))
+    for i, p in enumerate(per):
+        for r, h in enumerate(p):
+            E[i, r] = (1.0 - MARGIN) * h.energy_budget
+            inv_mh[i, r] = 1.0 / h.human_mass
+    radius = np.array([float(getattr(robot.site(s).impactor, "radius", 0.0)) for s in sites])
+    return _Pairs(sites, tuple(tuple(p) for p in per), E, inv_mh, radius)
+
+
+def _pfl_speed(pairs: _Pairs, inv_mass):
+    """v_PFL [m/s] from the robot's inverse effective mass ``inv_mass`` (..., S): min over regions."""
+    # 2 E*/mu = 2 E* (1/m + 1/M_h), smallest over the regions a site may hit
+    val = 2.0 * pairs.energy * (inv_mass[..., None] + pairs.inv_human_mass)
+    return np.sqrt(np.min(np.where(np.isfinite(pairs.energy), val, np.inf), axis=-1))
+
+
+@lru_cache(maxsize=32)
+def _layout(robot, names: tuple):
+    """Per (robot, sites) constants: supporting joints, each site's slot among them, its point in the
+    parent joint frame (homogeneous, (S, 4, 1)), its link axis there ((S, 3, 1), zeros for a sphere) and
+    the joints that move it (mask (S, nv))."""
+    model = robot.model
+    frames = [model.frames[robot.frame_id(robot.site(n).frame)] for n in names]
+    parents = tuple(sorted({f.parentJoint for f in frames}))
+    slot = {j: i for i, j in enumerate(parents)}
+    par = np.array([slot[f.parentJoint] for f in frames], dtype=int)
+    local = np.array([np.r_[f.placement.translation, 1.0] for f in frames])[:, :, None]
+    axis = np.zeros((len(frames), 3, 1))  # unit link axis in the parent joint frame (0 for a sphere site)
+    for i, (n, f) in enumerate(zip(names, frames)):
+        a = robot.site(n).axis
+        if a is not None:
+            a = f.placement.rotation @ np.asarray(a, float)
+            axis[i, :, 0] = a / np.linalg.norm(a)
+    mask = np.zeros((len(frames), model.nv))
+    for i, f in enumerate(frames):
+        for j in model.supports[f.parentJoint][1:]:
+            joint = model.joints[j]
+            mask[i, joint.idx_v:joint.idx_v + joint.nv] = 1.0
+    for arr in (par, local, axis, mask):
+        arr.flags.writeable = False
+    return parents, par, local, axis, mask
+
+
+_SKEW_COLS = np.array([2, 1, 2, 0, 1, 0])          # -[x]x = [[0, x2, -x1], [-x2, 0, x0], [x1, -x0, 0]]
+_SKEW_SIGN = np.array([1.0, -1.0, -1.0, 1.0, 1.0, -1.0])
+_SKEW_FLAT = np.array([0 * 6 + 4, 0 * 6 + 5, 1 * 6 + 3, 1 * 6 + 5, 2 * 6 + 3, 2 * 6 + 4])  # (row, 3 + col)
+
+
+def _pinocchio_pass(robot, q, parents, lower):
+    """M^-1 (symmetric), the world-frame joint Jacobian (6, nv) and the parents' placements (J, 4, 4)."""
+    model, data = robot.model, robot.data
+    Minv = pin.computeMinverse(model, data, q)  # runs the forward kinematics (data.oMi) ...
+    Jw = pin.computeJointJacobians(model, data)  # ... which the Jacobians reuse (as robots.kinematics does)
+    if model.nv == 1:  # pinocchio returns 1-d arrays for one dof
+        Minv, Jw = Minv.reshape(1, 1), Jw.reshape(6, 1)
+    Minv[lower] = Minv.T[lower]  # pinocchio fills the upper triangle only
+    oMi = data.oMi
+    return Minv, Jw, np.array([oMi[j].homogeneous for j in parents])
+
+
+def _site_jacobians(H, par, local, mask, Jw):
+    """Site points x (..., S, 3) and linear Jacobians J = (J_lin - [x]x J_ang) diag(mask) (..., S, 3, nv)
+    from the parents' placements H (..., J, 4, 4) and pinocchio's world-frame joint Jacobian Jw (..., 6, nv)."""
+    x = (H[..., par, :, :] @ local)[..., :3, 0]
+    rows = np.zeros(x.shape[:-1] + (3, 6))
+    rows[..., :, :3] = np.eye(3)
+    rows.reshape(x.shape[:-1] + (18,))[..., _SKEW_FLAT] = x[..., _SKEW_COLS] * _SKEW_SIGN
+    return x, (rows @ Jw[..., None, :, :]) * mask[:, None, :]
+
+
+def _site_states(robot, q, dq, sites):
+    """Positions (N,S,3), velocities J dq (N,S,3), J M^-1 J^T (N,S,3,3) and world link axes (N,S,3) of
+    sites at configurations q.
+
+    One pinocchio pass per configuration (``computeMinverse``, ``computeJointJacobians``, joint
+    placements), the rest vectorised."""
+    parents, par, local, axis, mask = _layout(robot, tuple(sites))
+    nv = robot.model.nv
+    lower = np.tril_indices(nv, -1)
+    n = q.shape[0]
+    Minv, Jw, H = np.empty((n, nv, nv)), np.empty((n, 6, nv)), np.empty((n, len(parents), 4, 4))
+    for k in range(n):
+        Minv[k], Jw[k], H[k] = _pinocchio_pass(robot, q[k], parents, lower)
+    x, J = _site_jacobians(H, par, local, mask, Jw)  # (N,S,3), (N,S,3,nv)
+    vel = (J @ dq[:, None, :, None])[..., 0]
+    A = (J @ Minv[:, None]) @ np.swapaxes(J, -1, -2)
+    world_axis = (H[:, par, :3, :3] @ axis)[..., 0]
+    return x, vel, 0.5 * (A + np.swapaxes(A, -1, -2)), world_axis
+
+
+def _approach(pos, vel, A, axis, nearest, radius):
+    """Separation and the two contact models' quantities for each site and the person's nearest point.
+
+    ``nearest`` (..., 3) is the person's nearest point to each site ``pos`` (..., 3); ``axis`` (..., 3) the
+    unit link axis (zeros for a sphere site). Returns, with ``n`` the unit vector from the site to the
+    person:
+
+    ``distance``
+        ``|nearest - pos|`` minus the impactor ``radius``, >= 0 [m];
+    ``closing``
+        ``n . v``, the rate at which the separation shrinks;
+    ``inv_n``
+        ``n^T A n``, the inverse effective mass along ``n`` [1/kg] (point model);
+    ``normal``, ``inv_u``
+        the speed ``u . v`` and inverse mass ``u^T A u`` along the planner's collision normal for a link,
+        ``u`` = ``n`` projected across the link axis (as ``mode="fixed"``; ``u = n`` for a sphere site).
+        Along the axis (no projection) the radial speed ``|P v|`` and an infinite mass (``inv_u = 0``).
+
+    Inside a zone (``|nearest - pos| < _TINY``): closing speed ``|v|`` and the smallest inverse mass over
+    all directions (``lambda_min(A)``), which bound both models (``normal`` is then -1: not used)."""
+    diff = nearest - pos
+    dist = np.sqrt(np.sum(diff * diff, axis=-1))
+    inside = dist < _TINY
+    n = diff / np.where(inside, 1.0, dist)[..., None]
+    closing = np.sum(n * vel, axis=-1)
+    An = (A @ n[..., None])[..., 0]
+    inv_n = np.sum(n * An, axis=-1)
+    na, av = np.sum(n * axis, axis=-1), np.sum(axis * vel, axis=-1)
+    aAn, aAa = np.sum(axis * An, axis=-1), np.sum(axis * (A @ axis[..., None])[..., 0], axis=-1)
+    has_axis = np.sum(axis * axis, axis=-1) > 0.5
+    s2 = 1.0 - na * na
+    ok = has_axis & (s2 > 1e-12) & ~inside
+    along = has_axis & ~ok & ~inside
+    safe = np.where(ok, s2, 1.0)
+    radial = np.sqrt(np.maximum(np.sum(vel * vel, axis=-1) - av * av, 0.0))
+    normal = np.where(ok, (closing - na * av) / np.sqrt(safe), np.where(along, radial, closing))
+    inv_u = np.where(ok, (inv_n - 2.0 * na * aAn + na * na * aAa) / safe, np.where(along, 0.0, inv_n))
+    if inside.any():
+        closing = np.where(inside, np.linalg.norm(vel, axis=-1), closing)
+        inv_n = inv_n.copy()
+        inv_n[inside] = np.linalg.eigvalsh(A[inside])[..., 0]
+        normal = np.where(inside, -1.0, normal)
+    return {"distance": np.maximum(dist - radius, 0.0), "closing": closing, "inv_n": np.maximum(inv_n, 0.0),
+            "inv_u": np.maximum(inv_u, 0.0), "normal": normal}
+
+
+def _pfl_closing(pairs: _Pairs, ap: dict):
+    """The PFL-safe speed as a closing speed (..., S): the smaller of the point model (``n . v`` at most
+    v_PFL(m along n)) and the link model (``u . v`` at most v_PFL(m along u), i.e. ``n . v`` at most
+    v_PFL(u) (n . v)/(u . v)). Pairs that do not close in keep the point model's value."""
+    vp_n = _pfl_speed(pairs, ap["inv_n"])
+    vp_u = _pfl_speed(pairs, ap["inv_u"])
+    normal, closing = ap["normal"], ap["closing"]
+    valid = (normal > 0) & (closing > 0)
+    c_u = np.where(valid, vp_u * closing / np.where(valid, normal, 1.0), np.inf)
+    return np.minimum(vp_n, c_u)
+
+
+def closing_state(robot, q, dq, zone, spec: SafetySpec, separation: SeparationModel | None = None):
+    """Per configuration and site: separation, closing speed, v_PFL and v_allow for one zone.
+
+    Parameters
+    ----------
+    robot : robots.Robot
+    q : array_like (N, dof)
+        Configurations [rad].
+    dq : array_like (N, dof)
+        Joint velocities [rad/s] (or path tangents dq/ds: closing speed then per unit sdot).
+    zone : PointZone, BoxZone or CapsuleZone
+    spec : SafetySpec
+        Sites, contact, limit set; body regions from the zone (or the spec when the zone has none).
+    separation : SeparationModel, optional
+
+    Returns
+    -------
+    dict of ndarray (N, S)
+        ``distance`` [m], ``closing_speed`` [m/s or per unit sdot], ``pfl_speed`` (the PFL-safe contact
+        speed as a closing speed) [m/s], ``allowed_speed`` [m/s], ``inverse_mass`` along the approach
+        [1/kg], ``normal_speed`` and ``inverse_mass_normal`` along the link collision normal, and
+        ``sites`` (tuple).
+    """
+    m = _model(separation)
+    q = _finite_array("q", q, (None, robot.nq))
+    dq = _finite_array("dq", dq, (None, robot.nq))
+    pairs = _pairs(robot, spec, zone.body_region)
+    pos, vel, A, axis = _site_states(robot, q, dq, pairs.sites)
+    ap = _approach(pos, vel, A, axis, zone.nearest(pos), pairs.radius)
+    vp = _pfl_closing(pairs, ap)
+    return {"sites": pairs.sites, "distance": ap["distance"], "closing_speed": ap["closing"], "pfl_speed": vp,
+            "allowed_speed": _allowed(m, ap["distance"], vp), "inverse_mass": ap["inv_n"],
+            "normal_speed": ap["normal"], "inverse_mass_normal": ap["inv_u"]}
