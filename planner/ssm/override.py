@@ -243,7 +243,7 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
         return 1.0
     model, data = robot.model, robot.data
     Minv = pin.computeMinverse(model, data, q)  # runs the forward kinematics (data.oMi) ...
-    Jw = pin.computeJointJacobians(model, data)  # ... which the Jacobians reuse
+    Jw = data.J  # computeMinverse fills the world joint Jacobians too (pinocchio aba.hxx, ComputeMinverseForwardStep1)
     nv = model.nv
     if nv == 1:  # pinocchio returns 1-d arrays for one dof
         Minv, Jw = Minv.reshape(1, 1), Jw.reshape(6, 1)
