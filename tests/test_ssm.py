@@ -448,6 +448,23 @@ def test_box_zone_and_own_regions(robot, waypoints):
     assert all(r.speed_ratio <= 1 + 1e-9 for r in res.certificate.reports)
 
 
+def test_certify_never_takes_a_non_finite_state_as_safe(robot, waypoints, monkeypatch):
+    """A NaN closing speed at one sample (a state the model cannot judge) is never certified: it raises."""
+    res = _retime(robot, waypoints, 3.0)
+    offline = __import__("planner.ssm.offline", fromlist=["_evaluate"])
+    real = offline._evaluate
+
+    def poisoned(*args, **kwargs):
+        out = real(*args, **kwargs)
+        for _, ap, _, _ in out:
+            ap["closing"][len(ap["closing"]) // 2, 0] = np.nan
+        return out
+
+    monkeypatch.setattr(offline, "_evaluate", poisoned)
+    with pytest.raises(ValueError, match="NaN"):
+        ssm.certify(robot, res.trajectory, SPEC, [operator(3.0)])
+
+
 def test_offline_bad_input(robot, waypoints):
     with pytest.raises(ValueError, match="zones"):
         ssm.retime(robot, waypoints, SPEC, [], gridpoints=GRID)

@@ -166,7 +166,8 @@ def certify(robot, trajectory: Trajectory, spec: SafetySpec, zones, separation: 
         c = np.maximum(closing, 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = np.where(c > 0, c / np.where(va > 0, va, 0.0), 0.0)
-        ratio = np.nan_to_num(ratio, nan=0.0, posinf=np.inf)
+        # a non-finite state or limit is never taken as safe
+        ratio[~np.isfinite(closing) | ~np.isfinite(dist) | np.isnan(va) | np.isnan(ratio)] = np.inf
         over = ratio > 1.0 + SPEED_TOLERANCE
         if over.any():
             np.maximum.at(worst_interval, interval[over.any(axis=1)], np.max(np.where(over, ratio, 0.0), axis=1)[over.any(axis=1)])

@@ -232,7 +232,7 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
     Returns
     -------
     float
-        k in [0, 1].
+        k in [0, 1]; 0 (stop) also if the model cannot judge the state (a non-finite intermediate).
     """
     m = DEFAULT_SEPARATION if separation is None else _model(separation)
     if not isinstance(spec, SafetySpec):
@@ -332,4 +332,5 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
     worst = np.divide(closing, va, out=va).max()                    # largest closing speed / v_allow
     if worst <= 1.0:
         return 1.0
-    return 0.0 if worst > 1e200 else float(1.0 / worst)
+    # a NaN (a degenerate state the model cannot judge) stops the robot rather than passing NaN on
+    return 0.0 if not worst <= 1e200 else float(1.0 / worst)
