@@ -551,7 +551,10 @@ def test_cli_replay_bad_trajectory_and_options(replay_files, tmp_path, capsys):
     out = tmp_path / "out"
     for args, message in (([str(traj), str(d / "human.csv")], "time must be >= 0"),
                           ([str(d / "traj.csv"), str(d / "human.csv"), "--reaction-time", "-1"], "must be >= 0"),
-                          ([str(d / "traj.csv"), str(d / "human.csv"), "--deceleration", "0"], "must be > 0")):
+                          ([str(d / "traj.csv"), str(d / "human.csv"), "--deceleration", "0"], "must be > 0"),
+                          ([str(d / "traj.csv"), str(d / "human.csv"), "--mode", "velocity"], "do not apply"),
+                          ([str(d / "traj.csv"), str(d / "human.csv"), "--mode", "fixed", "--human-position",
+                            "0,0,1"], "do not apply")):
         assert cli.main(["replay", *args, *PAPER, "--out-dir", str(out)]) == 2
         err = capsys.readouterr().err
         assert err.startswith("vsensor") and "error:" in err and message in err and "Traceback" not in err

@@ -709,6 +709,9 @@ def cmd_replay(args):
 
     robot = load_robot(args.robot, args.site_spacing)
     spec, _ = build_spec(args, robot)
+    if args.mode is not None or args.human_position is not None or spec.mode != "worst":
+        raise CliError("replay: --mode and --human-position do not apply: the override takes the direction "
+                       "from each site to each measured human point")
     planner.resolve(spec, robot)  # fail fast on the spec
     samples = _read_path(args, robot, timed=True)
     if samples.t[0] < 0:
