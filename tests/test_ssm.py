@@ -150,11 +150,18 @@ def test_measured_stopping_data():
     assert np.all(ssm.allowed_speed(d, 0.0, m_tab) <= ssm.allowed_speed(d, 0.0, m_exact) + 1e-12)
     # a coarse measured table: the allowed speed solves S_p(v) = d on the interpolated tables
     coarse = ssm.SeparationModel(stopping=ssm.StoppingData([0.25, 0.5, 1.0], [0.2, 0.3, 0.45], [0.03, 0.08, 0.25]))
-    for dd, vp in ((2.6, 0.0), (2.9, 0.1), (3.5, 0.2)):
+    for dd, vp in ((2.6, 0.0), (2.9, 0.1), (3.5, 0.2), (3.5, 0.25), (3.5, 0.5)):
         v = ssm.allowed_speed(dd, vp, coarse)
         assert vp < v < 1.0
         assert ssm.protective_distance(v, vp, coarse) == pytest.approx(dd, rel=1e-12)
-        assert ssm.contact_speed(v, dd, coarse) == pytest.approx(vp, abs=1e-9)
+        w = ssm.contact_speed(v, dd, coarse)
+        if vp in (0.0, 0.25, 0.5):  # a measured speed: the contact is exactly at v_PFL
+            assert w == pytest.approx(vp, abs=1e-9)
+        else:  # between measured speeds the remaining stop from v_PFL is not credited beyond the knot below
+            assert w <= vp + 1e-12
+    # so v_PFL between two measured speeds buys no more than the measured speed below it
+    assert ssm.allowed_speed(3.5, 0.2, coarse) < ssm.allowed_speed(3.5, 0.25, coarse)
+    assert ssm.allowed_speed(2.9, 0.1, coarse) == pytest.approx(ssm.allowed_speed(2.9, 0.0, coarse), rel=1e-12)
     assert ssm.allowed_speed(50.0, 0.0, coarse) == 1.0  # never beyond the largest measured speed
     with pytest.raises(ValueError, match="1.5"):
         ssm.protective_distance(1.5, 0.0, coarse)

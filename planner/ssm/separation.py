@@ -71,7 +71,9 @@ class StoppingData:
     """Measured stopping performance of the robot: stopping time and distance against speed.
 
     Interpolated linearly between the measured speeds (a row ``(0, 0, 0)`` is added if missing); no
-    speed above the largest measured one is ever allowed (no extrapolation).
+    speed above the largest measured one is ever allowed (no extrapolation). Braking from ``v`` down to
+    the PFL-safe speed is the stop from ``v`` less the stop from the largest measured speed at or below
+    the PFL-safe speed (a lower bound of what is subtracted), so measure at the speeds that matter.
 
     Parameters
     ----------
@@ -207,10 +209,20 @@ def _speeds(name, value):
 
 
 def _closure(m: SeparationModel, v, vp):
-    """Gap [m] closed by robot and person from now until the robot is down to ``vp``, for ``v >= vp``."""
+    """Gap [m] closed by robot and person from now until the robot is down to ``vp``, for ``v >= vp``.
+
+    Braking from ``v`` to ``vp`` is taken as the stop from ``v`` less the stop from ``vp``. With measured
+    stopping data the subtracted stop is the table's value at the largest measured speed <= ``vp`` (the
+    tables grow with speed, so that is a lower bound; interpolating it could over-estimate it between
+    knots and so under-estimate the gap closed)."""
     vh, tr = m.human_speed, m.reaction_time
-    return ((v + vh) * tr + m.stopping_distance(v) - m.stopping_distance(vp)
-            + vh * (m.stopping_time(v) - m.stopping_time(vp)))
+    if m.stopping is None:
+        rest_distance, rest_time = m.stopping_distance(vp), m.stopping_time(vp)
+    else:
+        st = m.stopping
+        below = np.clip(np.searchsorted(st.speed, vp, side="right") - 1, 0, st.speed.size - 1)
+        rest_distance, rest_time = st.distance[below], st.time[below]
+    return (v + vh) * tr + m.stopping_distance(v) - rest_distance + vh * (m.stopping_time(v) - rest_time)
 
 
 def protective_distance(speed, pfl_speed=0.0, separation: SeparationModel | None = None):
