@@ -168,7 +168,7 @@ def test_worst_direction_is_the_maximum_over_the_plane(q, dq, site, human_mass):
         step = phi[1] - phi[0]
         phi = phi[np.argmax(e)] + np.linspace(-step, step, 401)
     best = float(max(np.max(e), np.max(energies(phi))))
-    assert kin.energy[0, 0] >= best * (1 - 1e-9)
+    assert kin.energy[0, 0] >= best * (1 - 1e-9) - 1e-15  # J per unit sdot^2; tiny: denormal round-off
     assert kin.energy[0, 0] <= best * (1 + 1e-4) + 1e-12
     # the reported effective mass is the independent one along the reported direction
     u = kin.direction[0, 0]
