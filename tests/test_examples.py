@@ -62,3 +62,21 @@ def test_retime_csv_shell_example(tmp_path):
     assert len(traj["joint_names"]) == 6 and len(traj["points"]) > 100
     last = traj["points"][-1]["time_from_start"]
     assert last["sec"] + last["nanosec"] * 1e-9 == pytest.approx(cert["duration_s"], abs=1e-6)
+
+
+def test_ssm_operator_distance_buys_speed_and_replay_slows_down(tmp_path):
+    out = _run("ssm_operator.py", str(tmp_path))
+    kin, pfl = (float(x) for x in re.search(r"joint limits only: ([\d.]+) s; PFL only .*: ([\d.]+) s", out).groups())
+    rows = re.findall(r"^\s+([\d.]+)\s+(must stop|[\d.]+)\s+([\d.]+)\s+(True|False)$", out, re.M)
+    assert len(rows) == 4 and all(r[3] == "True" for r in rows)
+    both = [float(r[2]) for r in rows]
+    assert all(kin - 1e-9 <= b for b in both) and both == sorted(both, reverse=True)  # farther is faster
+    assert both[0] > 0.99 * pfl and both[-1] == pytest.approx(kin, rel=0.01)
+    assert rows[0][1] == "must stop"  # within the protective distance SSM alone cannot move
+    for dist, only, b, _ in rows:
+        if only != "must stop":
+            assert float(b) <= float(only) + 1e-9  # PFL never makes SSM slower
+    k_min, finished = (float(x) for x in re.search(r"override min ([\d.]+) at t = [\d.]+ s, motion finished after "
+                                                  r"([\d.]+) s", out).groups())
+    assert 0.0 < k_min < 0.6 and finished > kin
+    assert os.path.getsize(tmp_path / "replay" / "override.png") > 10_000

@@ -1,0 +1,96 @@
+"""An operator in the cell: distance buys speed (SSM + PFL), offline and online.
+
+The UR5 paper motion (tool on a straight line, sites A, B, C, forehead, free contact with the
+quasi-static limits) with an operator standing beside it, modelled as a capsule (floor to 1.7 m, radius
+0.2 m). Offline, :func:`planner.ssm.retime` times the motion so that every site's closing speed towards
+the operator stays within ``v_allow(d)`` of ISO/TS 15066 clause 5.5.4 combined with PFL, certified at the
+dense samples; the table compares it with the PFL-only retime (no knowledge of the person) and with
+stopping before contact (SSM only), for a fast sensor (reaction 0.08 s, intrusion distance 0.85 m) —
+the defaults are slower and assumed, see ``planner.ssm.SeparationModel``. Online, the joint-limits-only
+motion is replayed against a recorded track of an operator walking up to the robot and away again
+(``vsensor replay``), which writes the speed override a scaled trajectory controller would apply.
+
+Run: ``python examples/ssm_operator.py [OUT_DIR]`` (default ``ssm-output/``).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import numpy as np
+
+import planner
+import robots
+from planner import SafetySpec, ssm
+from vsensor_cli import main as cli
+
+Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
+Q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
+SPEC = SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limits="quasi-static")
+#: T_r = 0.08 s is the fastest sensor response the paper quotes; C = 0.85 m the ISO 13855 minimum intrusion
+#: distance; deceleration, Z_d and Z_r keep the module's assumed defaults.
+FAST_SENSOR = ssm.SeparationModel(reaction_time=0.08, intrusion_distance=0.85)
+GRID = 400
+
+
+def operator(distance: float) -> ssm.CapsuleZone:
+    """A standing operator whose surface is ``distance`` [m] beyond the sites' reach (y = -0.69 m) on the path."""
+    y = -0.69 - 0.2 - distance
+    return ssm.CapsuleZone([-0.3, y, 0.0], [-0.3, y, 1.7], 0.2, name="operator")
+
+
+def write_replay_inputs(out_dir: str, trajectory) -> tuple[str, str]:
+    """The timed trajectory (t, joints, joint rates at 100 Hz) and a walking operator's track, as CSV."""
+    robot_joints = [f"q{i + 1}" for i in range(6)]
+    t, q, qd, _ = trajectory.sample(100.0)
+    traj_csv = os.path.join(out_dir, "trajectory.csv")
+    with open(traj_csv, "w") as fh:
+        fh.write(",".join(["t"] + robot_joints + [f"qd_{n}" for n in robot_joints]) + "\n")
+        for k in range(t.size):
+            fh.write(",".join(repr(float(v)) for v in np.r_[t[k], q[k], qd[k]]) + "\n")
+    human_csv = os.path.join(out_dir, "operator.csv")
+    with open(human_csv, "w") as fh:  # head and hand of a person who walks from 2.5 m to 0.5 m and back
+        fh.write("t,head_x,head_y,head_z,hand_x,hand_y,hand_z\n")
+        for ti in np.arange(0.0, 4.0, 0.05):
+            gap = 0.5 + 2.0 * abs(1.0 - ti / 0.8) if ti < 1.6 else 2.5
+            y = -0.69 - gap
+            fh.write(f"{ti:.2f},-0.3,{y:.4f},1.6,-0.3,{y + 0.3:.4f},1.0\n")
+    return traj_csv, human_csv
+
+
+def main(out_dir: str = "ssm-output") -> None:
+    os.makedirs(out_dir, exist_ok=True)
+    robot = robots.ur5()
+    path = robots.cartesian_line(robot, Q0, Q1, n=50).q
+    pfl_only = planner.retime(robot, path, SPEC, gridpoints=GRID)
+    print(f"joint limits only: {pfl_only.kinematic_duration:.3f} s; PFL only (no knowledge of the person): "
+          f"{pfl_only.duration:.3f} s")
+    print(f"{'operator at [m]':>15} {'SSM only [s]':>13} {'SSM + PFL [s]':>14}   certified")
+    for distance in (0.5, 1.0, 1.5, 2.0):
+        zone = operator(distance)
+        try:
+            ssm_only = ssm.retime(robot, path, SPEC, [zone], separation=FAST_SENSOR, pfl=False, gridpoints=GRID)
+            only = f"{ssm_only.duration:.3f}"
+        except ValueError:  # inside the protective distance the robot cannot move without PFL
+            only = "must stop"
+        both = ssm.retime(robot, path, SPEC, [zone], separation=FAST_SENSOR, gridpoints=GRID)
+        print(f"{distance:>15.1f} {only:>13} {both.duration:>14.3f}   {both.certificate.passed}")
+    traj_csv, human_csv = write_replay_inputs(out_dir, pfl_only.kinematic_trajectory)
+    replay_dir = os.path.join(out_dir, "replay")
+    code = cli.main(["replay", traj_csv, human_csv, "--robot", "ur5", "--sites", "A,B,C", "--contact", "transient",
+                     "--limits", "quasi-static", "--reaction-time", "0.08", "--intrusion-distance", "0.85",
+                     "--out-dir", replay_dir])
+    if code != 0:
+        raise SystemExit(code)
+    data = np.loadtxt(os.path.join(replay_dir, "override.csv"), delimiter=",", skiprows=1)
+    k = data[:, 2]
+    i = int(np.argmin(k))
+    print(f"replay of the joint-limits-only motion against the walking operator: override min {k[i]:.2f} at "
+          f"t = {data[i, 0]:.2f} s, motion finished after {data[-1, 0]:.2f} s "
+          f"(nominal {pfl_only.kinematic_duration:.2f} s)")
+    print(f"files: {os.path.join(replay_dir, 'override.csv')}, {os.path.join(replay_dir, 'override.png')}")
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:2])
