@@ -30,12 +30,13 @@ import time
 from datetime import date
 
 import numpy as np
+import pinocchio as pin
 import toppra as ta
 
 import planner
 import robots
 from planner import ssm
-from planner.ssm import approach, override
+from planner.ssm import override
 
 Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
 Q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
@@ -96,6 +97,14 @@ def fmt(x):
     return "  stop" if x is None else f"{x:6.3f}"
 
 
+def _pinocchio_pass(robot, q, parents):
+    """The override's pinocchio work: M^-1 (which fills the joint Jacobians) and the parents' placements."""
+    model, data = robot.model, robot.data
+    pin.computeMinverse(model, data, q)
+    oMi = data.oMi
+    return data.J, [oMi[j].homogeneous for j in parents]
+
+
 def median_us(fn, repeat):
     fn()
     ts = []
@@ -122,8 +131,7 @@ def override_speed(robot):
         call = lambda: ssm.speed_override(rob, q, qd, pts, spec)
         runs = [median_us(call, 2000) for _ in range(5)]
         plan = override._get_plan(rob, spec)
-        lower = np.tril_indices(rob.model.nv, -1)
-        t_pin = median_us(lambda: approach._pinocchio_pass(rob, q, plan.parents, lower), 2000)
+        t_pin = median_us(lambda: _pinocchio_pass(rob, q, plan.parents), 2000)
         out[f"{n_sites}x50"] = {"median_us": statistics.median(runs), "runs_us": runs, "pinocchio_pass_us": t_pin,
                                 "override": call()}
         print(f"  {n_sites:>2} sites x 50 points: {statistics.median(runs):6.1f} us per call (median of 5 x 2000; runs "

@@ -15,7 +15,7 @@ mass), :mod:`robots.paths` (Cartesian lines by IK), :mod:`robots.extras` (exampl
 """
 
 from .extras import EXAMPLE_ROBOTS, example_robot
-from .kinematics import MODES, SiteKinematics, effective_mass, site_energy, site_kinematics
+from .kinematics import MODES, SiteKinematics, effective_mass, site_energy, site_jacobians, site_kinematics
 from .model import DEFAULT_ACCELERATION_LIMIT, Robot, Segment, Site, from_model, from_urdf, with_armature
 from .paths import JointPath, cartesian_line, cartesian_path, frame_pose, solve_ik
 from .sites import add_site, add_sites, sample_sites
@@ -25,5 +25,5 @@ __all__ = [
     "DEFAULT_ACCELERATION_LIMIT", "EXAMPLE_ROBOTS", "JointPath", "MODES", "PAPER_LINK_RADIUS", "Robot", "Segment",
     "Site", "SiteKinematics", "UR_GEAR_RATIO", "UR_ROTOR_INERTIA", "add_site", "add_sites", "cartesian_line",
     "cartesian_path", "effective_mass", "example_robot", "frame_pose", "from_model", "from_urdf", "sample_sites",
-    "site_energy", "site_kinematics", "solve_ik", "ur3", "ur5", "ur_armature", "with_armature",
+    "site_energy", "site_jacobians", "site_kinematics", "solve_ik", "ur3", "ur5", "ur_armature", "with_armature",
 ]

@@ -154,13 +154,12 @@ def _site_arrays(robot: Robot, q: np.ndarray, sites):
     Minv = np.empty((n_pts, nv, nv))
     H = np.empty((n_pts, len(parents), 4, 4))
     oMi = data.oMi
-    jac, minv = pin.computeJointJacobians, pin.computeMinverse
+    minv = pin.computeMinverse
     shape_j, shape_m = (6, nv), (nv, nv)
-    one_dof = nv == 1  # pinocchio returns 1-d arrays for one dof
     for k in range(n_pts):
-        # computeMinverse runs the forward kinematics; the Jacobians then reuse it (no second pass)
-        mk, jk = minv(model, data, q[k]), jac(model, data)
-        Minv[k], Jw[k] = (mk.reshape(shape_m), jk.reshape(shape_j)) if one_dof else (mk, jk)
+        # computeMinverse fills data.oMi and the world joint Jacobian data.J on its way (see _local_arrays)
+        Minv[k] = minv(model, data, q[k]).reshape(shape_m)
+        Jw[k] = data.J.reshape(shape_j)
         for i, j in enumerate(parents):
             H[k, i] = oMi[j].homogeneous
     R, t = H[..., :3, :3], H[..., :3, 3]
@@ -383,6 +382,37 @@ def site_kinematics(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst"
     return SiteKinematics(sites=tuple(s.name for s in site_objs), mode=mode, human_mass=human_mass,
                           position=pos, velocity=v, axis=axis, direction=u,
                           normal_speed=np.sum(u * v, axis=-1), effective_mass=mass)
+
+
+def site_jacobians(robot: Robot, q_path, sites=None):
+    """World positions, link axes and linear Jacobians of sites, and M^-1, along a joint path.
+
+    For callers that need the site geometry itself (distances to a person, directions of their own
+    choosing): one pinocchio pass per configuration shared by every site, as :func:`site_kinematics`.
+
+    Parameters
+    ----------
+    robot : Robot
+    q_path : array_like, shape (N, nq)
+        Joint configurations [rad].
+    sites : sequence of str, optional
+        Site names; default all sites of the robot.
+
+    Returns
+    -------
+    position : numpy.ndarray, shape (N, S, 3)
+        Site points [m], world frame.
+    axis : numpy.ndarray, shape (N, S, 3)
+        Unit link axes, world frame (zeros for sphere sites).
+    jacobian : numpy.ndarray, shape (N, S, 3, nv)
+        Linear Jacobians of the site points, world frame (``LOCAL_WORLD_ALIGNED``) [m/rad].
+    inverse_mass_matrix : numpy.ndarray, shape (N, nv, nv)
+        Symmetric M^-1 (armature included).
+    """
+    q = _checks.configurations(robot, q_path, "q_path")
+    pos, axis, Jw, mask, Minv = _site_arrays(robot, q, _site_list(robot, sites))
+    eye = np.broadcast_to(np.eye(3), pos.shape + (3,))
+    return pos, axis, _projected_jacobian(Jw, pos, mask, eye), Minv
 
 
 @lru_cache(maxsize=32)

@@ -379,3 +379,22 @@ def test_site_energy_bad_input():
         robots.site_energy(ROBOT, np.zeros((3, 6)), np.zeros((2, 6)))
     with pytest.raises(ValueError, match=r"human_mass"):
         robots.site_energy(ROBOT, np.zeros((3, 6)), np.zeros((3, 6)), human_mass=-1.0)
+
+
+def test_site_jacobians_match_pinocchio_frames():
+    """Positions, axes, Jacobians and M^-1 against pinocchio's own frame placement, frame Jacobian and crba."""
+    q, _ = _energy_cases()
+    pos, axis, J, Minv = robots.site_jacobians(SAMPLED, q[:5])
+    names = list(SAMPLED.sites)
+    assert pos.shape == (5, len(names), 3) and J.shape == (5, len(names), 3, 6) and Minv.shape == (5, 6, 6)
+    model, data = SAMPLED.model, SAMPLED.model.createData()
+    for n in range(5):
+        M = pin.crba(model, data, q[n])
+        np.testing.assert_allclose(Minv[n] @ (np.triu(M) + np.triu(M, 1).T), np.eye(6), atol=1e-9)
+        pin.framesForwardKinematics(model, data, q[n])
+        for s, name in enumerate(names):
+            fid = model.getFrameId(SAMPLED.sites[name].frame)
+            np.testing.assert_allclose(pos[n, s], data.oMf[fid].translation, atol=1e-12)
+            np.testing.assert_allclose(axis[n, s], data.oMf[fid].rotation @ SAMPLED.sites[name].axis, atol=1e-12)
+            Jf = pin.computeFrameJacobian(model, data, q[n], fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+            np.testing.assert_allclose(J[n, s], Jf, atol=1e-12)

@@ -5,10 +5,10 @@ speed of the point and link contact models as a closing speed (see :mod:`planner
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from functools import lru_cache
 
 import numpy as np
-import pinocchio as pin
+
+import robots
 
 from ..retime import MARGIN
 from ..spec import SafetySpec, resolve
@@ -56,77 +56,12 @@ def _pfl_speed(pairs: _Pairs, inv_mass):
     return np.sqrt(np.min(np.where(np.isfinite(pairs.energy), val, np.inf), axis=-1))
 
 
-@lru_cache(maxsize=32)
-def _layout(robot, names: tuple):
-    """Per (robot, sites) constants: supporting joints, each site's slot among them, its point in the
-    parent joint frame (homogeneous, (S, 4, 1)), its link axis there ((S, 3, 1), zeros for a sphere) and
-    the joints that move it (mask (S, nv))."""
-    model = robot.model
-    frames = [model.frames[robot.frame_id(robot.site(n).frame)] for n in names]
-    parents = tuple(sorted({f.parentJoint for f in frames}))
-    slot = {j: i for i, j in enumerate(parents)}
-    par = np.array([slot[f.parentJoint] for f in frames], dtype=int)
-    local = np.array([np.r_[f.placement.translation, 1.0] for f in frames])[:, :, None]
-    axis = np.zeros((len(frames), 3, 1))  # unit link axis in the parent joint frame (0 for a sphere site)
-    for i, (n, f) in enumerate(zip(names, frames)):
-        a = robot.site(n).axis
-        if a is not None:
-            a = f.placement.rotation @ np.asarray(a, float)
-            axis[i, :, 0] = a / np.linalg.norm(a)
-    mask = np.zeros((len(frames), model.nv))
-    for i, f in enumerate(frames):
-        for j in model.supports[f.parentJoint][1:]:
-            joint = model.joints[j]
-            mask[i, joint.idx_v:joint.idx_v + joint.nv] = 1.0
-    for arr in (par, local, axis, mask):
-        arr.flags.writeable = False
-    return parents, par, local, axis, mask
-
-
-_SKEW_COLS = np.array([2, 1, 2, 0, 1, 0])          # -[x]x = [[0, x2, -x1], [-x2, 0, x0], [x1, -x0, 0]]
-_SKEW_SIGN = np.array([1.0, -1.0, -1.0, 1.0, 1.0, -1.0])
-_SKEW_FLAT = np.array([0 * 6 + 4, 0 * 6 + 5, 1 * 6 + 3, 1 * 6 + 5, 2 * 6 + 3, 2 * 6 + 4])  # (row, 3 + col)
-
-
-def _pinocchio_pass(robot, q, parents, lower):
-    """M^-1 (symmetric), the world-frame joint Jacobian (6, nv) and the parents' placements (J, 4, 4)."""
-    model, data = robot.model, robot.data
-    Minv = pin.computeMinverse(model, data, q)  # runs the forward kinematics (data.oMi) ...
-    Jw = pin.computeJointJacobians(model, data)  # ... which the Jacobians reuse (as robots.kinematics does)
-    if model.nv == 1:  # pinocchio returns 1-d arrays for one dof
-        Minv, Jw = Minv.reshape(1, 1), Jw.reshape(6, 1)
-    Minv[lower] = Minv.T[lower]  # pinocchio fills the upper triangle only
-    oMi = data.oMi
-    return Minv, Jw, np.array([oMi[j].homogeneous for j in parents])
-
-
-def _site_jacobians(H, par, local, mask, Jw):
-    """Site points x (..., S, 3) and linear Jacobians J = (J_lin - [x]x J_ang) diag(mask) (..., S, 3, nv)
-    from the parents' placements H (..., J, 4, 4) and pinocchio's world-frame joint Jacobian Jw (..., 6, nv)."""
-    x = (H[..., par, :, :] @ local)[..., :3, 0]
-    rows = np.zeros(x.shape[:-1] + (3, 6))
-    rows[..., :, :3] = np.eye(3)
-    rows.reshape(x.shape[:-1] + (18,))[..., _SKEW_FLAT] = x[..., _SKEW_COLS] * _SKEW_SIGN
-    return x, (rows @ Jw[..., None, :, :]) * mask[:, None, :]
-
-
 def _site_states(robot, q, dq, sites):
     """Positions (N,S,3), velocities J dq (N,S,3), J M^-1 J^T (N,S,3,3) and world link axes (N,S,3) of
-    sites at configurations q.
-
-    One pinocchio pass per configuration (``computeMinverse``, ``computeJointJacobians``, joint
-    placements), the rest vectorised."""
-    parents, par, local, axis, mask = _layout(robot, tuple(sites))
-    nv = robot.model.nv
-    lower = np.tril_indices(nv, -1)
-    n = q.shape[0]
-    Minv, Jw, H = np.empty((n, nv, nv)), np.empty((n, 6, nv)), np.empty((n, len(parents), 4, 4))
-    for k in range(n):
-        Minv[k], Jw[k], H[k] = _pinocchio_pass(robot, q[k], parents, lower)
-    x, J = _site_jacobians(H, par, local, mask, Jw)  # (N,S,3), (N,S,3,nv)
+    sites at configurations q (:func:`robots.site_jacobians`: one pinocchio pass per configuration)."""
+    x, world_axis, J, Minv = robots.site_jacobians(robot, q, sites)
     vel = (J @ dq[:, None, :, None])[..., 0]
     A = (J @ Minv[:, None]) @ np.swapaxes(J, -1, -2)
-    world_axis = (H[:, par, :3, :3] @ axis)[..., 0]
     return x, vel, 0.5 * (A + np.swapaxes(A, -1, -2)), world_axis
 
 

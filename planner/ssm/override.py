@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..spec import SafetySpec
-from .approach import _Pairs, _approach, _layout, _pairs, _pfl_closing
+from .approach import _Pairs, _approach, _pairs, _pfl_closing
 from .separation import DEFAULT_SEPARATION, SeparationModel, _allowed, _model
 
 __all__ = ["speed_override"]
@@ -21,6 +21,33 @@ _NEAR = 1e-4  # [m] closer points take the exact per-pair path (round-off of the
 _EPS3 = np.zeros((3, 3, 3))  # Levi-Civita symbol
 _EPS3[0, 1, 2] = _EPS3[1, 2, 0] = _EPS3[2, 0, 1] = 1.0
 _EPS3[0, 2, 1] = _EPS3[2, 1, 0] = _EPS3[1, 0, 2] = -1.0
+
+
+@lru_cache(maxsize=32)
+def _layout(robot, names: tuple):
+    """Per (robot, sites) constants: supporting joints, each site's slot among them, its point in the
+    parent joint frame (homogeneous, (S, 4, 1)), its link axis there ((S, 3, 1), zeros for a sphere) and
+    the joints that move it (mask (S, nv))."""
+    model = robot.model
+    frames = [model.frames[robot.frame_id(robot.site(n).frame)] for n in names]
+    parents = tuple(sorted({f.parentJoint for f in frames}))
+    slot = {j: i for i, j in enumerate(parents)}
+    par = np.array([slot[f.parentJoint] for f in frames], dtype=int)
+    local = np.array([np.r_[f.placement.translation, 1.0] for f in frames])[:, :, None]
+    axis = np.zeros((len(frames), 3, 1))  # unit link axis in the parent joint frame (0 for a sphere site)
+    for i, (n, f) in enumerate(zip(names, frames)):
+        a = robot.site(n).axis
+        if a is not None:
+            a = f.placement.rotation @ np.asarray(a, float)
+            axis[i, :, 0] = a / np.linalg.norm(a)
+    mask = np.zeros((len(frames), model.nv))
+    for i, f in enumerate(frames):
+        for j in model.supports[f.parentJoint][1:]:
+            joint = model.joints[j]
+            mask[i, joint.idx_v:joint.idx_v + joint.nv] = 1.0
+    for arr in (par, local, axis, mask):
+        arr.flags.writeable = False
+    return parents, par, local, axis, mask
 
 
 def _lift():
