@@ -191,6 +191,25 @@ def _solve(constraints, path, gridpoints):
     return sd
 
 
+def _check_gridpoints(gridpoints):
+    if not isinstance(gridpoints, (int, np.integer)) or gridpoints < 3:
+        # a rest-to-rest motion needs an interior grid point to move at all
+        raise ValueError(f"gridpoints must be an integer >= 3, got {gridpoints!r}")
+
+
+def _finite_bound(robot, velocity_limit, dq, x_upper):
+    """``x_upper`` capped at twice the joint-velocity bound on ``sdot^2`` (never active there, but finite,
+    as toppra's LP needs) and at 1e8; ``dq`` the path tangents at the grid (N, dof)."""
+    vel = robot.velocity_limit if velocity_limit is None else np.broadcast_to(velocity_limit, (robot.nq,))
+    x_vel = np.min(vel[None, :] ** 2 / np.maximum(dq * dq, 1e-300), axis=1)
+    return np.minimum(x_upper, np.minimum(2.0 * x_vel, 1e8))
+
+
+def _transferable_energy(speed, mass, human_mass):
+    """``1/2 mu v^2`` [J] with the two-body reduced mass ``mu`` of ``mass`` and ``human_mass`` [kg] (broadcast)."""
+    return 0.5 * speed**2 / (1.0 / mass + 1.0 / human_mass)
+
+
 def time_optimal(robot, waypoints, *, times=None, gridpoints: int = 1000, x_upper=None, velocity_limit=None,
                  acceleration_limit=None, torque_limit=None) -> Trajectory:
     """Time-optimal TOPP-RA trajectory with the joint limits and an optional bound on ``sdot^2``.
@@ -219,8 +238,7 @@ def time_optimal(robot, waypoints, *, times=None, gridpoints: int = 1000, x_uppe
     -------
     Trajectory
     """
-    if not isinstance(gridpoints, (int, np.integer)) or gridpoints < 3:
-        raise ValueError(f"gridpoints must be an integer >= 3, got {gridpoints!r}")
+    _check_gridpoints(gridpoints)
     path = as_path(waypoints, robot.nq, times)
     grid = np.linspace(*path.path_interval, gridpoints)
     constraints = _kinematic_constraints(robot, velocity_limit, acceleration_limit, torque_limit)
@@ -232,12 +250,7 @@ def time_optimal(robot, waypoints, *, times=None, gridpoints: int = 1000, x_uppe
         if np.any(np.isnan(bound)) or np.any(bound < 0):
             i = int(np.argmax(np.isnan(bound) | (bound < 0)))
             raise ValueError(f"x_upper must be >= 0 (inf allowed), got {bound[i]!r} at grid point {i}")
-        vel = robot.velocity_limit if velocity_limit is None else np.broadcast_to(velocity_limit, (robot.nq,))
-        dq = path(grid, 1)
-        with np.errstate(divide="ignore"):
-            x_vel = np.min(vel[None, :] ** 2 / np.maximum(dq * dq, 1e-300), axis=1)
-        # toppra's LP needs finite bounds: beyond twice the joint-velocity bound it is never active
-        constraints = constraints + [_SafetyBound(np.minimum(bound, np.minimum(2.0 * x_vel, 1e8)))]
+        constraints = constraints + [_SafetyBound(_finite_bound(robot, velocity_limit, path(grid, 1), bound))]
     sd = _solve(constraints, path, grid)
     if sd is None:
         raise ValueError("toppra found no solution: the path cannot be timed within the joint limits"
@@ -302,7 +315,7 @@ def hazard_energy(robot, hazards, q, dq, mode, human_position=None):
             j = sites.index(hazards[k].site)
             speed[:, k] = np.maximum(normal_speed[:, j], 0.0)
             mass[:, k] = effective_mass[:, j]
-            energy[:, k] = 0.5 * speed[:, k] ** 2 / (1.0 / mass[:, k] + 1.0 / m_h)
+            energy[:, k] = _transferable_energy(speed[:, k], mass[:, k], m_h)
     return energy, speed, mass
 
 
@@ -401,8 +414,7 @@ def certify(robot, trajectory: Trajectory, hazards, mode: str = "worst", *, samp
         speed[at_grid], mass[at_grid] = unit_speed * trajectory.sdot[:, None], grid_mass
         q, qd = trajectory.path(s[rest]), trajectory.path(s[rest], 1) * sd[rest, None]
         _, speed[rest], mass[rest] = hazard_energy(robot, hazards, q, qd, mode, human_position)
-        human_mass = np.array([h.human_mass for h in hazards])
-        energy = 0.5 * speed**2 / (1.0 / mass + 1.0 / human_mass)
+        energy = _transferable_energy(speed, mass, np.array([h.human_mass for h in hazards]))
         reports, energy_ratio = _check(hazards, t, gamma, energy, speed, mass)
     interval = np.clip(np.searchsorted(trajectory.gridpoints, s, side="right") - 1, 0, t_grid.size - 2)
     worst_energy_ratio = np.zeros(t_grid.size - 1)
@@ -445,9 +457,7 @@ def retime(robot, waypoints, spec: SafetySpec, *, times=None, gridpoints: int = 
     """
     if not isinstance(spec, SafetySpec):
         raise ValueError(f"spec must be a planner.SafetySpec, got {type(spec).__name__}")
-    if not isinstance(gridpoints, (int, np.integer)) or gridpoints < 3:
-        # a rest-to-rest motion needs an interior grid point to move at all
-        raise ValueError(f"gridpoints must be an integer >= 3, got {gridpoints!r}")
+    _check_gridpoints(gridpoints)
     if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1:
         raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
     if not (isinstance(samples_per_interval, (int, np.integer)) and samples_per_interval >= 1):
@@ -472,12 +482,7 @@ def retime(robot, waypoints, spec: SafetySpec, *, times=None, gridpoints: int = 
         per_hazard = (1.0 - MARGIN) * budget[None, :] / energy
     x_upper = np.min(per_hazard, axis=1)
     binding = np.argmin(per_hazard, axis=1)
-    # where no site moves across its axis the bound is infinite: cap it at twice the joint-velocity
-    # bound (never active, but finite for toppra's LP)
-    vel = robot.velocity_limit if velocity_limit is None else np.broadcast_to(velocity_limit, (robot.nq,))
-    with np.errstate(divide="ignore"):
-        x_vel = np.min(vel[None, :] ** 2 / np.maximum(dq * dq, 1e-300), axis=1)
-    x_upper = np.minimum(x_upper, np.minimum(2.0 * x_vel, 1e8))
+    x_upper = _finite_bound(robot, velocity_limit, dq, x_upper)  # infinite where no site moves across its axis
     for iteration in range(1, max_iterations + 1):
         sd = _solve(kinematic + [_SafetyBound(x_upper)], path, grid)
         if sd is None:

@@ -9,7 +9,7 @@ import numpy as np
 
 import vsensor as vs
 
-from ..retime import MARGIN, _kinematic_constraints, _SafetyBound, _solve, sample_times
+from ..retime import MARGIN, _check_gridpoints, _finite_bound, _kinematic_constraints, _SafetyBound, _solve, sample_times
 from ..spec import SafetySpec
 from ..trajectory import Trajectory, as_path
 from .approach import _approach, _pairs, _pfl_closing, _site_states
@@ -235,8 +235,7 @@ def retime(robot, waypoints, spec: SafetySpec, zones, *, separation: SeparationM
     zones, _ = _zones(zones)
     if not isinstance(spec, SafetySpec):
         raise ValueError(f"spec must be a planner.SafetySpec, got {type(spec).__name__}")
-    if not isinstance(gridpoints, (int, np.integer)) or gridpoints < 3:
-        raise ValueError(f"gridpoints must be an integer >= 3, got {gridpoints!r}")
+    _check_gridpoints(gridpoints)
     if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1:
         raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
     path = as_path(waypoints, robot.nq, times)
@@ -260,10 +259,7 @@ def retime(robot, waypoints, spec: SafetySpec, zones, *, separation: SeparationM
         for i in np.nonzero(tighter)[0]:
             where[i] = (pairs.sites[j[i]], z.name, float(dist[i, j[i]]))
         x_upper = np.minimum(x_upper, b)
-    vel = robot.velocity_limit if velocity_limit is None else np.broadcast_to(velocity_limit, (robot.nq,))
-    with np.errstate(divide="ignore"):
-        x_vel = np.min(vel[None, :] ** 2 / np.maximum(dq * dq, 1e-300), axis=1)
-    x_upper = np.minimum(x_upper, np.minimum(2.0 * x_vel, 1e8))
+    x_upper = _finite_bound(robot, velocity_limit, dq, x_upper)
     for iteration in range(1, max_iterations + 1):
         sd = _solve(kinematic + [_SafetyBound(x_upper)], path, grid)
         if sd is None:
