@@ -73,15 +73,20 @@ def _finite(source, what, value):
     return value
 
 
-def read_samples(path) -> Samples:
-    """Read a joint path / trajectory file (CSV or JSON, by extension; else sniffed from the content)."""
+def _read_text(path, kind: str) -> tuple[str, str]:
+    """``(path, text)`` of an input file, with a clear message if it is missing or a folder."""
     path = os.fspath(path)
     if not os.path.exists(path):
         raise ValueError(f"file not found: {path!r}")
     if os.path.isdir(path):
-        raise ValueError(f"{path!r} is a folder, not a path file")
+        raise ValueError(f"{path!r} is a folder, not a {kind} file")
     with open(path, encoding="utf-8-sig") as fh:
-        text = fh.read()
+        return path, fh.read()
+
+
+def read_samples(path) -> Samples:
+    """Read a joint path / trajectory file (CSV or JSON, by extension; else sniffed from the content)."""
+    path, text = _read_text(path, "path")
     if not text.strip():
         raise ValueError(f"{path}: the file is empty")
     ext = os.path.splitext(path)[1].lower()
@@ -416,13 +421,7 @@ def read_human_track(path) -> HumanTrack:
     with ``#`` and blank lines are skipped. Every row has ``1 + 3 P`` values (the same P), all finite;
     times strictly increasing.
     """
-    path = os.fspath(path)
-    if not os.path.exists(path):
-        raise ValueError(f"file not found: {path!r}")
-    if os.path.isdir(path):
-        raise ValueError(f"{path!r} is a folder, not a human-track file")
-    with open(path, encoding="utf-8-sig") as fh:
-        text = fh.read()
+    path, text = _read_text(path, "human-track")
     rows = [(k + 1, row) for k, row in enumerate(csv.reader(io.StringIO(text)))
             if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")]
     if not rows:
