@@ -17,7 +17,7 @@ __all__ = ["DECELERATION", "DEFAULT_SEPARATION", "HUMAN_SPEED", "INTRUSION_DISTA
 #: from ISO 13855 (K = 1600 mm/s); see ../shared/iso15066-annex-a.md.
 HUMAN_SPEED = 1.6
 
-#: Reaction time [s]. ASSUMED. Shin et al. (Sensors 2019, Sec. 4.3, their ref. [23]) quote 0.08 to 0.68 s
+#: Reaction time [s]. ASSUMED. Shin et al. (Sensors 2019, Sec. 4.1, their ref. [23]) quote 0.08 to 0.68 s
 #: for the nominal response time of a typical safety-rated laser sensor (ISO 13849-1); the default takes
 #: the slow end and rounds it up to 0.7 s for the robot controller's reaction to the stop signal (not
 #: measured). Long is conservative: it lengthens S_h and S_r.
