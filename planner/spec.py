@@ -15,8 +15,11 @@ Two separate choices, as in Shin et al. (Sensors 2019, Sec. 4):
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
+
+import numpy as np
 
 import vsensor as vs
 
@@ -132,8 +135,27 @@ def _energy_budget(contact: vs.Contact, force_limit: float, pressure_limit: floa
     return float(vs.energy_budget(contact, force_limit, pressure_limit).energy)
 
 
+def warn_if_no_armature(robot) -> None:
+    """Warn (``UserWarning``) when ``robot`` has no motor inertia at all (``model.armature`` zero).
+
+    The effective mass is then that of the links alone. A geared robot's reflected rotor inertia adds to
+    it (with the UR5 estimate of :mod:`robots.ur`, the effective mass at sites A, B, C along the paper's
+    path is 2.0-3.2 times the links' alone), so a certificate computed without it is not conservative. URDF files carry no armature; set it from the manufacturer's
+    data (``robots.from_urdf(..., armature=)``, ``robots.with_armature``).
+    """
+    arm = np.asarray(robot.model.armature, dtype=float)
+    if arm.size and not np.any(arm > 0):
+        warnings.warn(f"robot {robot.name!r} has no motor inertia (armature zero for every joint): effective "
+                      f"masses are the links' alone and under-estimate a geared robot's, so the certificate is not "
+                      f"conservative; set the reflected rotor inertia [kg m^2] (robots.with_armature)",
+                      UserWarning, stacklevel=3)
+
+
 def resolve(spec: SafetySpec, robot) -> tuple[Hazard, ...]:
-    """All (site, region) hazards of ``spec`` on ``robot``; raises ``ValueError`` on any bad choice."""
+    """All (site, region) hazards of ``spec`` on ``robot``; raises ``ValueError`` on any bad choice.
+
+    Warns (:func:`warn_if_no_armature`) when the robot has no motor inertia.
+    """
     site_names = spec.sites if spec.sites is not None else tuple(robot.sites)
     if not site_names:
         raise ValueError(f"robot {robot.name!r} has no contact sites to protect")
@@ -159,4 +181,5 @@ def resolve(spec: SafetySpec, robot) -> tuple[Hazard, ...]:
             contact = _contact(region, site.impactor)
             budget = _energy_budget(contact, lim.force, lim.pressure)
             hazards.append(Hazard(name, region, contact, human_mass, lim.force, lim.pressure, budget))
+    warn_if_no_armature(robot)
     return tuple(hazards)

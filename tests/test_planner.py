@@ -702,3 +702,24 @@ def test_sample_times_cover_ticks_and_intervals(line_case):
         planner.sample_times(traj, 0)
     with pytest.raises(ValueError, match=r"rate must be a positive number of Hz, got -1"):
         planner.sample_times(traj, 10, -1.0)
+
+
+# -------------------------------------------------------------------------------- motor inertia
+
+def test_no_armature_warns_and_the_certificate_records_it(line_waypoints):
+    """A robot without motor inertia gets a warning (its effective masses are the links' alone, 2-3x
+    below the UR5 estimate's on this path, so not conservative); every certificate states the armature."""
+    bare = robots.ur5(armature=0.0)
+    with pytest.warns(UserWarning, match="armature zero for every joint"):
+        res = planner.retime(bare, line_waypoints, SPEC, gridpoints=60)
+    assert res.certificate.settings["armature_kg_m2"] == [0.0] * 6
+    _, m_bare = robots.site_energy(bare, Q0[None], (Q1 - Q0)[None], sites=list(SITES), human_mass=HUMAN_MASS)
+    _, m_geared = robots.site_energy(robots.ur5(), Q0[None], (Q1 - Q0)[None], sites=list(SITES), human_mass=HUMAN_MASS)
+    assert np.all(m_geared > 1.5 * m_bare)  # what the warning is about
+
+
+def test_robot_with_armature_does_not_warn(robot, line_waypoints, recwarn):
+    res = planner.retime(robot, line_waypoints, SPEC, gridpoints=60)
+    assert not [w for w in recwarn if "armature" in str(w.message)]
+    assert res.certificate.settings["armature_kg_m2"] == pytest.approx(robot.armature.tolist())
+    assert min(res.certificate.settings["armature_kg_m2"]) > 0
