@@ -237,19 +237,21 @@ def test_urdf_robot_with_sampled_sites(work, capsys):
     urdf = os.path.join(os.path.dirname(__file__), "data", "cli", "two_link.urdf")
     d = work.dir
     path = _write(d / "two.csv", "j2,j1\n0.5,0\n0.8,0.5\n1.0,1.0\n")  # named columns, any order
-    assert cli.main(["retime", path, "--robot", urdf, "--site-spacing", "0.1", "--gridpoints", "100",
-                     "--out", str(d / "two_t.csv")]) == 0
+    assert cli.main(["retime", path, "--robot", urdf, "--armature", "0.01", "--site-spacing", "0.1",
+                     "--gridpoints", "100", "--out", str(d / "two_t.csv")]) == 0
     out = capsys.readouterr().out
     assert "link2@150mm" in out and "PASSED" in out
+    assert strict_json(d / "two_t.certificate.json")["settings"]["armature_kg_m2"] == [0.01, 0.01]
     head, data = read_csv(d / "two_t.csv")
     assert head[:3] == ["t", "q_j1", "q_j2"]
     assert np.allclose(data[0, 1:3], [0.0, 0.5]) and np.allclose(data[-1, 1:3], [1.0, 1.0])
-    assert cli.main(["check", str(d / "two_t.csv"), "--robot", urdf, "--site-spacing", "0.1"]) == 0
+    assert cli.main(["check", str(d / "two_t.csv"), "--robot", urdf, "--armature", "0.01,0.01",
+                     "--site-spacing", "0.1"]) == 0
     assert "PASSED" in capsys.readouterr().out
     # coarse output (100 Hz): interpolating the samples overshoots at the acceleration switches, so the
     # output is slowed just enough for its samples to pass the same check
-    assert cli.main(["retime", path, "--robot", urdf, "--site-spacing", "0.1", "--gridpoints", "100",
-                     "--rate", "100", "--out", str(d / "two_100.json")]) == 0
+    assert cli.main(["retime", path, "--robot", urdf, "--armature", "0.01", "--site-spacing", "0.1",
+                     "--gridpoints", "100", "--rate", "100", "--out", str(d / "two_100.json")]) == 0
     capsys.readouterr()
     cert = strict_json(d / "two_100.certificate.json")
     ros = strict_json(d / "two_100.json")
@@ -258,9 +260,38 @@ def test_urdf_robot_with_sampled_sites(work, capsys):
     assert cert["time_scale"] >= 1.0
     assert cert["duration_s"] == pytest.approx(cert["planned_duration_s"] * cert["time_scale"], rel=1e-12)
     assert cert["passed"] and cert["sampled_check"]["passed"]
-    assert cli.main(["check", str(d / "two_100.json"), "--robot", urdf, "--site-spacing", "0.1"]) == 0
+    assert cli.main(["check", str(d / "two_100.json"), "--robot", urdf, "--armature", "0.01",
+                     "--site-spacing", "0.1"]) == 0
     assert cli.main(["check", str(d / "two_t.csv"), "--robot", "ur5"]) == 2
     assert "2 joint columns" in capsys.readouterr().err
+
+
+def test_urdf_needs_armature(work, capsys):
+    """A URDF has no motor inertia: without --armature the CLI refuses (the effective mass would be the
+    links' alone); --armature 0 accepts that, with a one-line warning, and the certificate records it."""
+    urdf = os.path.join(os.path.dirname(__file__), "data", "cli", "two_link.urdf")
+    d = work.dir
+    path = _write(d / "two.csv", "j1,j2\n0,0.5\n0.5,0.8\n1.0,1.0\n")
+    argv = ["retime", path, "--robot", urdf, "--site-spacing", "0.1", "--gridpoints", "50"]
+    assert cli.main(argv + ["--out", str(d / "a.csv")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--armature" in err and "motor inertia" in err
+    assert not (d / "a.csv").exists()
+    assert cli.main(argv + ["--armature", "0", "--out", str(d / "b.csv")]) == 0
+    err = capsys.readouterr().err
+    warning = [ln for ln in err.splitlines() if ln.startswith("vsensor: warning:")]
+    assert len(warning) == 1 and "armature zero" in warning[0] and "not conservative" in warning[0]
+    assert strict_json(d / "b.certificate.json")["settings"]["armature_kg_m2"] == [0.0, 0.0]
+    assert cli.main(argv + ["--armature", "0.1,0.2,0.3", "--out", str(d / "c.csv")]) == 2
+    assert "1 or 2 values" in capsys.readouterr().err and not (d / "c.csv").exists()
+    # a built-in robot keeps its estimate unless told otherwise, and then uses the value given
+    assert load_armature(["--robot", "ur5"]) == pytest.approx(robots.ur5().armature.tolist())
+    assert load_armature(["--robot", "ur5", "--armature", "0.5"]) == [0.5] * 6
+
+
+def load_armature(extra):
+    args = cli.build_parser().parse_args(["check", "x.csv", *extra])
+    return cli.load_robot(args.robot, args.site_spacing, args.armature).armature.tolist()
 
 
 # ------------------------------------------------------------------------------------ bad input
@@ -338,6 +369,8 @@ def test_bad_input_in_process(work, capsys):
         (["retime", str(d / "path.csv"), "--out", str(d / "nodir" / "x.csv")], ["output folder does not exist"]),
         (["retime", str(d / "path.csv"), "--robot", "nobot", "--out", "OUT.csv"], ["'nobot'", "ur5, ur3"]),
         (["retime", str(d / "path.csv"), "--robot", "no.urdf", "--out", "OUT.csv"], ["no.urdf", "not found"]),
+        (["retime", str(d / "path.csv"), "--armature", "0.1,-1", "--out", "OUT.csv"], ["--armature", "-1"]),
+        (["retime", str(d / "path.csv"), "--armature", "1,2", "--out", "OUT.csv"], ["--armature", "1 or 6"]),
         (["retime", str(d / "path.csv"), "--spec", _write(d / "bad.yaml", "sites: [A]\ncolour: red\n"),
           "--out", "OUT.csv"], ["bad.yaml", "colour"]),
         (["retime", str(d / "path.csv"), "--spec", _write(d / "bad2.yaml", "gridpoints: many\n"),

@@ -13,6 +13,7 @@ import math
 import os
 import sys
 import time
+import warnings
 
 PROG = "vsensor"
 DEFAULT_IMPACTOR = "cylinder:0.0375"
@@ -66,6 +67,19 @@ def positive_list(text):
         v = _number(p, "every value")
         if v <= 0:
             raise argparse.ArgumentTypeError(f"every value must be > 0, got {p!r} in {text!r}")
+        out.append(v)
+    return out
+
+
+def nonnegative_list(text):
+    parts = [p.strip() for p in str(text).split(",") if p.strip()]
+    if not parts:
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of numbers, got {text!r}")
+    out = []
+    for p in parts:
+        v = _number(p, "every value")
+        if v < 0:
+            raise argparse.ArgumentTypeError(f"every value must be >= 0, got {p!r} in {text!r}")
         out.append(v)
     return out
 
@@ -188,7 +202,10 @@ def body_regions(text):
     return out
 
 
-def load_robot(spec, site_spacing=None):
+def load_robot(spec, site_spacing=None, armature=None):
+    """The robot of ``--robot`` (ur5, ur3 or a URDF file), with ``--armature`` [kg m^2] (one value or
+    one per joint) when given. A URDF has no motor inertia, so it needs ``--armature`` (0 accepts the links'
+    inertia alone, an under-estimate of the effective mass, and the certificate records it)."""
     import robots
 
     key = str(spec).strip()
@@ -197,6 +214,11 @@ def load_robot(spec, site_spacing=None):
     elif key.lower().endswith(".urdf") or os.path.isfile(key):
         if not os.path.isfile(key):
             raise CliError(f"--robot {spec!r}: URDF file not found")
+        if armature is None:
+            raise CliError(f"--robot {spec!r}: a URDF gives no motor inertia, and the effective mass without it "
+                           f"is the links' alone (an under-estimate for a geared arm); pass --armature with the "
+                           f"reflected rotor inertia per joint in kg m^2 (gear ratio^2 x rotor inertia), or "
+                           f"--armature 0 to accept the links' inertia alone")
         try:
             robot = robots.from_urdf(key)
         except ValueError:
@@ -205,6 +227,11 @@ def load_robot(spec, site_spacing=None):
             raise CliError(f"--robot {spec!r}: cannot load the URDF ({exc})") from None
     else:
         raise CliError(f"--robot {spec!r}: expected ur5, ur3 or a .urdf file")
+    if armature is not None:
+        if len(armature) not in (1, robot.nq):
+            raise CliError(f"--armature: expected 1 or {robot.nq} values (one per joint of {robot.name!r}), "
+                           f"got {len(armature)}")
+        robot = robots.with_armature(robot, armature[0] if len(armature) == 1 else armature)
     if site_spacing is not None:
         robot = robots.sample_sites(robot, site_spacing)
     elif not robot.sites:
@@ -488,7 +515,7 @@ def _read_path(args, robot, timed=False):
 def _retime(args):
     import planner
 
-    robot = load_robot(args.robot, args.site_spacing)
+    robot = load_robot(args.robot, args.site_spacing, args.armature)
     spec, grid = build_spec(args, robot)
     samples = _read_path(args, robot)
     planner.resolve(spec, robot)  # fail fast on the spec before the solver
@@ -615,6 +642,7 @@ def check_trajectory(robot, samples, spec, rate=1000.0):
     reports, _ = planner.check_samples(robot, hazards, t, q, qd, (t - ts[0]) / duration, spec.mode, spec.human_position)
     settings = planner.certificate_settings(hazards, spec.mode, contact=spec.contact, limits=spec.limit_set,
                                        robot=robot.name, human_position_m=spec.human_position,
+                                       armature_kg_m2=np.asarray(robot.model.armature).tolist(),
                                        interpolation=interp, rate_hz=rate,
                                        note="worst_gamma is the fraction of the duration (time), not of the path")
     cert = planner.Certificate(passed=all(r.passed for r in reports), hazards=reports,
@@ -626,7 +654,7 @@ def cmd_check(args):
     from .io import check_writable, write_json
 
     check_writable(args.certificate)
-    robot = load_robot(args.robot, args.site_spacing)
+    robot = load_robot(args.robot, args.site_spacing, args.armature)
     spec, _ = build_spec(args, robot)
     samples = _read_path(args, robot, timed=True)
     with progress(f"checking {len(samples.q)} samples"):
@@ -707,7 +735,7 @@ def cmd_replay(args):
 
     from .io import atomic_file, atomic_path, read_human_track
 
-    robot = load_robot(args.robot, args.site_spacing)
+    robot = load_robot(args.robot, args.site_spacing, args.armature)
     spec, _ = build_spec(args, robot)
     if args.mode is not None or args.human_position is not None or spec.mode != "worst":
         raise CliError("replay: --mode and --human-position do not apply: the override takes the direction "
@@ -785,6 +813,10 @@ def _spec_options(p):
     g.add_argument("--human-position", dest="human_position", metavar="X,Y,Z",
                    help="person's world position [m] for --mode fixed")
     p.add_argument("--robot", default="ur5", metavar="ur5|ur3|FILE.urdf", help="robot model (default ur5)")
+    p.add_argument("--armature", type=nonnegative_list, metavar="KG_M2[,...]",
+                   help="reflected motor inertia [kg m^2] (gear ratio^2 x rotor inertia), one value or one per joint; "
+                        "required for a URDF (0: the links' inertia alone, an under-estimate); default for ur5/ur3: "
+                        "the built-in estimate")
     p.add_argument("--site-spacing", dest="site_spacing", type=positive, metavar="M",
                    help="sample contact sites every M metres along the links (default: the robot's own sites; "
                         "0.05 m when it has none)")
@@ -894,6 +926,16 @@ def build_parser():
     return p
 
 
+_SHOWN_WARNINGS: set = set()
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    text = " ".join(str(message).split())
+    if text not in _SHOWN_WARNINGS:  # once per command, whichever library call raised it
+        _SHOWN_WARNINGS.add(text)
+        sys.stderr.write(f"{PROG}: warning: {text}\n")
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
@@ -912,7 +954,10 @@ def main(argv=None):
     except ImportError:  # pragma: no cover
         yaml_error = ValueError
     try:
-        return args.func(args)
+        with warnings.catch_warnings():  # a library warning is one line on stderr, not a source location
+            warnings.showwarning = _show_warning
+            _SHOWN_WARNINGS.clear()
+            return args.func(args)
     except BrokenPipeError:  # e.g. `vsensor limits | head`: output already written, stop quietly
         try:
             devnull = os.open(os.devnull, os.O_WRONLY)
