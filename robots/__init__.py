@@ -16,7 +16,8 @@ mass), :mod:`robots.paths` (Cartesian lines by IK), :mod:`robots.extras` (exampl
 
 from .extras import EXAMPLE_ROBOTS, example_robot
 from .kinematics import MODES, SiteKinematics, effective_mass, site_energy, site_jacobians, site_kinematics
-from .model import DEFAULT_ACCELERATION_LIMIT, Robot, Segment, Site, from_model, from_urdf, with_armature
+from .model import (DEFAULT_ACCELERATION_LIMIT, Robot, Segment, Site, from_model, from_urdf, with_armature,
+                    with_payload)
 from .paths import JointPath, cartesian_line, cartesian_path, frame_pose, solve_ik
 from .sites import add_site, add_sites, sample_sites
 from .ur import PAPER_LINK_RADIUS, UR_GEAR_RATIO, UR_ROTOR_INERTIA, ur3, ur5, ur_armature
@@ -26,4 +27,5 @@ __all__ = [
     "Site", "SiteKinematics", "UR_GEAR_RATIO", "UR_ROTOR_INERTIA", "add_site", "add_sites", "cartesian_line",
     "cartesian_path", "effective_mass", "example_robot", "frame_pose", "from_model", "from_urdf", "sample_sites",
     "site_energy", "site_jacobians", "site_kinematics", "solve_ik", "ur3", "ur5", "ur_armature", "with_armature",
+    "with_payload",
 ]

@@ -321,3 +321,70 @@ def with_armature(robot: Robot, armature) -> Robot:
     model = pin.Model(robot.model)
     model.armature = _checks.per_joint("armature", armature, model.nq, nonnegative=True)
     return replace(robot, model=model, data=model.createData())
+
+
+def with_payload(robot: Robot, mass, center_of_mass=(0.0, 0.0, 0.0), *, radius=None, inertia=None,
+                 frame: str | None = None) -> Robot:
+    """A copy of ``robot`` carrying a payload (tool and workpiece) rigidly attached to ``frame``.
+
+    ISO/TS 15066 counts the payload in the robot's effective mass (Annex A: m_R = M/2 + m_L, m_L the
+    payload including tooling and workpiece); here it is added to the link inertia of the frame's parent
+    joint (pinocchio ``Model.appendBodyToJoint``), so every effective mass, the dynamics and the torque
+    limits see it.
+
+    Parameters
+    ----------
+    robot : Robot
+    mass : float
+        Payload mass [kg], > 0.
+    center_of_mass : array_like, shape (3,)
+        Its centre of mass [m] in ``frame`` coordinates.
+    radius : float, optional
+        Its extent [m]: every part of the payload lies within ``radius`` of its centre of mass. The
+        rotational inertia is then taken as ``mass * radius**2`` about every axis through the centre of mass,
+        the largest any such body can have (a mass element at distance ``d <= radius`` from the centre adds
+        at most ``dm d^2`` about any axis through it). The mass matrix grows with the inertia, so the
+        effective mass is an upper bound over all payloads of that mass, centre and extent: the
+        conservative choice when the inertia is not known. ``0``: a point mass.
+    inertia : array_like, shape (3, 3), optional
+        The rotational inertia [kg m^2] about the centre of mass, in ``frame`` axes, when known (instead of
+        ``radius``): symmetric, positive semi-definite, principal moments obeying the triangle inequality.
+    frame : str, optional
+        Frame the payload is fixed to; default the robot's tool frame.
+
+    Returns
+    -------
+    Robot
+        Named ``"<name> + <mass> kg payload"``; ``sources`` records the payload.
+    """
+    m = _checks.positive("payload mass", mass)
+    c = _checks.array("payload center_of_mass", center_of_mass, (3,))
+    if (radius is None) == (inertia is None):
+        raise ValueError("give exactly one of radius (the payload's extent from its centre of mass [m]; its inertia "
+                         "is then bounded above) and inertia (3x3 [kg m^2] about the centre of mass)")
+    if radius is not None:
+        r = _checks.array("payload radius", radius, ())
+        if not r >= 0:
+            raise ValueError(f"payload radius must be >= 0 [m], got {float(r)!r}")
+        I_c = m * float(r) ** 2 * np.eye(3)
+        what = f"extent radius {float(r):g} m (inertia bounded above by m r^2)"
+    else:
+        I_c = _checks.array("payload inertia", inertia, (3, 3))
+        scale = max(float(np.max(np.abs(I_c))), 1e-300)
+        if not np.allclose(I_c, I_c.T, rtol=0.0, atol=1e-12 * scale):
+            raise ValueError(f"payload inertia must be symmetric, got {I_c.tolist()!r}")
+        I_c = 0.5 * (I_c + I_c.T)
+        k = np.linalg.eigvalsh(I_c)
+        if k[0] < -1e-12 * scale:
+            raise ValueError(f"payload inertia must be positive semi-definite, got principal moments {k.tolist()!r}")
+        if k[0] + k[1] < k[2] * (1.0 - 1e-9):
+            raise ValueError(f"payload inertia is not a physical body: principal moments {k.tolist()!r} break the "
+                             f"triangle inequality (I1 + I2 >= I3)")
+        what = "given inertia"
+    name = robot.tool_frame if frame is None else frame
+    f = robot.model.frames[robot.frame_id(name)]
+    model = pin.Model(robot.model)
+    model.appendBodyToJoint(f.parentJoint, pin.Inertia(m, np.zeros(3), I_c), f.placement * pin.SE3(np.eye(3), c))
+    note = f"payload {m:g} kg at {c.tolist()} m in frame {name!r}, {what}"
+    return replace(robot, name=f"{robot.name} + {m:g} kg payload", model=model, data=model.createData(),
+                   sources=f"{robot.sources}; {note}" if robot.sources else note)
