@@ -291,7 +291,38 @@ def test_urdf_needs_armature(work, capsys):
 
 def load_armature(extra):
     args = cli.build_parser().parse_args(["check", "x.csv", *extra])
-    return cli.load_robot(args.robot, args.site_spacing, args.armature).armature.tolist()
+    return cli.robot_from_args(args).armature.tolist()
+
+
+def test_payload_options(work, capsys):
+    """--payload adds a payload with its inertia bounded by the extent; the retime then slows down."""
+    d = work.dir
+    path = str(d / "path.csv")
+    base = ["retime", path, "--sites", "C", "--gridpoints", "60"]
+    assert cli.main(base + ["--out", str(d / "p0.csv")]) == 0
+    capsys.readouterr()
+    assert cli.main(base + ["--payload", "3", "--payload-com", "0,0,0.05", "--payload-radius", "0.1",
+                            "--out", str(d / "p3.csv")]) == 0
+    assert "+ 3 kg payload" in capsys.readouterr().out
+    c0, c3 = strict_json(d / "p0.certificate.json"), strict_json(d / "p3.certificate.json")
+    assert c3["settings"]["robot"].endswith("+ 3 kg payload") and c3["duration_s"] > c0["duration_s"]
+    args = cli.build_parser().parse_args(["check", "x.csv", "--payload", "3", "--payload-com", "0,0,0.05",
+                                          "--payload-radius", "0.1"])
+    expected = robots.with_payload(robots.ur5(), 3.0, [0, 0, 0.05], radius=0.1)
+    np.testing.assert_allclose(pin_mass_matrix(cli.robot_from_args(args)), pin_mass_matrix(expected), atol=1e-12)
+    for extra, words in ((["--payload", "3"], "--payload-radius"), (["--payload-radius", "0.1"], "--payload"),
+                         (["--payload", "-1", "--payload-radius", "0.1"], "--payload"),
+                         (["--payload", "1", "--payload-com", "0,0", "--payload-radius", "0.1"], "x,y,z")):
+        assert cli.main(base + extra + ["--out", str(d / "bad.csv")]) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and words in err, (extra, err)
+        assert not (d / "bad.csv").exists()
+
+
+def pin_mass_matrix(robot):
+    import pinocchio as pin
+
+    return pin.crba(robot.model, robot.model.createData(), np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0]))
 
 
 # ------------------------------------------------------------------------------------ bad input

@@ -84,6 +84,13 @@ def nonnegative_list(text):
     return out
 
 
+def xyz(text):
+    parts = [p.strip() for p in str(text).split(",")]
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"expected x,y,z in m, got {text!r}")
+    return [_number(p, "every coordinate") for p in parts]
+
+
 def grid_int(text):
     try:
         v = int(text)
@@ -202,10 +209,18 @@ def body_regions(text):
     return out
 
 
-def load_robot(spec, site_spacing=None, armature=None):
+def robot_from_args(args):
+    """:func:`load_robot` with the robot options of a command (``--robot``, ``--armature``, ``--payload*``,
+    ``--site-spacing``)."""
+    return load_robot(args.robot, args.site_spacing, args.armature,
+                      (args.payload, args.payload_com, args.payload_radius))
+
+
+def load_robot(spec, site_spacing=None, armature=None, payload=None):
     """The robot of ``--robot`` (ur5, ur3 or a URDF file), with ``--armature`` [kg m^2] (one value or
     one per joint) when given. A URDF has no motor inertia, so it needs ``--armature`` (0 accepts the links'
-    inertia alone, an under-estimate of the effective mass, and the certificate records it)."""
+    inertia alone, an under-estimate of the effective mass, and the certificate records it). ``payload``:
+    ``(mass [kg], centre of mass [m] in the tool frame or None, extent radius [m] or None)``."""
     import robots
 
     key = str(spec).strip()
@@ -232,6 +247,15 @@ def load_robot(spec, site_spacing=None, armature=None):
             raise CliError(f"--armature: expected 1 or {robot.nq} values (one per joint of {robot.name!r}), "
                            f"got {len(armature)}")
         robot = robots.with_armature(robot, armature[0] if len(armature) == 1 else armature)
+    mass, com, radius = payload if payload is not None else (None, None, None)
+    if mass is None:
+        if com is not None or radius is not None:
+            raise CliError("--payload-com and --payload-radius describe a payload: give its mass with --payload")
+    else:
+        if radius is None:
+            raise CliError("--payload needs --payload-radius: the payload's extent from its centre of mass [m] "
+                           "(its inertia is then taken as the largest such a body can have, mass x radius^2)")
+        robot = robots.with_payload(robot, mass, [0.0, 0.0, 0.0] if com is None else com, radius=radius)
     if site_spacing is not None:
         robot = robots.sample_sites(robot, site_spacing)
     elif not robot.sites:
@@ -515,7 +539,7 @@ def _read_path(args, robot, timed=False):
 def _retime(args):
     import planner
 
-    robot = load_robot(args.robot, args.site_spacing, args.armature)
+    robot = robot_from_args(args)
     spec, grid = build_spec(args, robot)
     samples = _read_path(args, robot)
     planner.resolve(spec, robot)  # fail fast on the spec before the solver
@@ -654,7 +678,7 @@ def cmd_check(args):
     from .io import check_writable, write_json
 
     check_writable(args.certificate)
-    robot = load_robot(args.robot, args.site_spacing, args.armature)
+    robot = robot_from_args(args)
     spec, _ = build_spec(args, robot)
     samples = _read_path(args, robot, timed=True)
     with progress(f"checking {len(samples.q)} samples"):
@@ -735,7 +759,7 @@ def cmd_replay(args):
 
     from .io import atomic_file, atomic_path, read_human_track
 
-    robot = load_robot(args.robot, args.site_spacing, args.armature)
+    robot = robot_from_args(args)
     spec, _ = build_spec(args, robot)
     if args.mode is not None or args.human_position is not None or spec.mode != "worst":
         raise CliError("replay: --mode and --human-position do not apply: the override takes the direction "
@@ -817,6 +841,12 @@ def _spec_options(p):
                    help="reflected motor inertia [kg m^2] (gear ratio^2 x rotor inertia), one value or one per joint; "
                         "required for a URDF (0: the links' inertia alone, an under-estimate); default for ur5/ur3: "
                         "the built-in estimate")
+    p.add_argument("--payload", type=positive, metavar="KG",
+                   help="payload on the tool frame (tool and workpiece) [kg]; needs --payload-radius")
+    p.add_argument("--payload-com", dest="payload_com", type=xyz, metavar="X,Y,Z",
+                   help="payload centre of mass in the tool frame [m] (default 0,0,0)")
+    p.add_argument("--payload-radius", dest="payload_radius", type=nonnegative, metavar="M",
+                   help="payload extent from its centre of mass [m]; its inertia is bounded above by mass x radius^2")
     p.add_argument("--site-spacing", dest="site_spacing", type=positive, metavar="M",
                    help="sample contact sites every M metres along the links (default: the robot's own sites; "
                         "0.05 m when it has none)")
