@@ -58,30 +58,26 @@ def nonnegative(text):
     return v
 
 
-def positive_list(text):
+def _number_list(text, positive_only: bool):
     parts = [p.strip() for p in str(text).split(",") if p.strip()]
     if not parts:
         raise argparse.ArgumentTypeError(f"expected a comma-separated list of numbers, got {text!r}")
     out = []
     for p in parts:
         v = _number(p, "every value")
-        if v <= 0:
-            raise argparse.ArgumentTypeError(f"every value must be > 0, got {p!r} in {text!r}")
+        if (v <= 0) if positive_only else (v < 0):
+            raise argparse.ArgumentTypeError(f"every value must be {'> 0' if positive_only else '>= 0'}, "
+                                             f"got {p!r} in {text!r}")
         out.append(v)
     return out
+
+
+def positive_list(text):
+    return _number_list(text, positive_only=True)
 
 
 def nonnegative_list(text):
-    parts = [p.strip() for p in str(text).split(",") if p.strip()]
-    if not parts:
-        raise argparse.ArgumentTypeError(f"expected a comma-separated list of numbers, got {text!r}")
-    out = []
-    for p in parts:
-        v = _number(p, "every value")
-        if v < 0:
-            raise argparse.ArgumentTypeError(f"every value must be >= 0, got {p!r} in {text!r}")
-        out.append(v)
-    return out
+    return _number_list(text, positive_only=False)
 
 
 def xyz(text):
