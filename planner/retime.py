@@ -191,10 +191,21 @@ def _solve(constraints, path, gridpoints):
     return sd
 
 
+#: Most grid points a TOPP-RA run accepts (its time and memory grow linearly; ~20 s at this size here).
+MAX_GRIDPOINTS = 1_000_000
+
+#: Most dense samples a certificate evaluates by default (about 33 min of motion at 1 kHz, ~10 s and
+#: well under 1 GB here); more usually means a limit that allows almost no speed.
+MAX_SAMPLES = 2_000_000
+
+#: Samples evaluated together by :func:`hazard_energy` (bounds its memory at about 100 MB).
+_CHUNK = 50_000
+
+
 def _check_gridpoints(gridpoints):
-    if not isinstance(gridpoints, (int, np.integer)) or gridpoints < 3:
+    if not isinstance(gridpoints, (int, np.integer)) or not 3 <= gridpoints <= MAX_GRIDPOINTS:
         # a rest-to-rest motion needs an interior grid point to move at all
-        raise ValueError(f"gridpoints must be an integer >= 3, got {gridpoints!r}")
+        raise ValueError(f"gridpoints must be an integer from 3 to {MAX_GRIDPOINTS}, got {gridpoints!r}")
 
 
 def _finite_bound(robot, velocity_limit, dq, x_upper):
@@ -258,13 +269,23 @@ def time_optimal(robot, waypoints, *, times=None, gridpoints: int = 1000, x_uppe
     return Trajectory.from_sdot(path, grid, sd)
 
 
-def sample_times(trajectory: Trajectory, samples_per_interval: int = 10, rate: float = 1000.0) -> np.ndarray:
+def _too_many_samples(n, what, max_samples):
+    return ValueError(
+        f"the dense check would need {n:.4g} samples ({what}), more than max_samples = {max_samples}: a motion "
+        f"this slow or this finely gridded usually means a limit that allows almost no speed (check the robot's "
+        f"masses, payload and armature) or more grid points than needed; raise max_samples (of planner.retime "
+        f"and planner.certify) to check it anyway")
+
+
+def sample_times(trajectory: Trajectory, samples_per_interval: int = 10, rate: float = 1000.0, *,
+                 max_samples: int = MAX_SAMPLES) -> np.ndarray:
     """Times [s] at which a trajectory is checked densely, shape (n,), increasing.
 
     Every controller tick ``k / rate``, every grid point and the end; then, on each grid interval that
     holds fewer than ``samples_per_interval`` of those, equally spaced interior times to make up the
     number. Each interval thus has at least ``samples_per_interval`` samples (its start included), and
-    no more than it needs when the ticks already cover it.
+    no more than it needs when the ticks already cover it. More than ``max_samples`` raises
+    ``ValueError`` (before anything large is allocated).
     """
     if not (isinstance(samples_per_interval, (int, np.integer)) and samples_per_interval >= 1):
         raise ValueError(f"samples_per_interval must be an integer >= 1, got {samples_per_interval!r}")
@@ -272,6 +293,9 @@ def sample_times(trajectory: Trajectory, samples_per_interval: int = 10, rate: f
         raise ValueError(f"rate must be a positive number of Hz, got {rate!r}")
     t_grid = trajectory.times
     n_int = t_grid.size - 1
+    ticks = trajectory.duration * rate
+    if not ticks + t_grid.size <= max_samples:
+        raise _too_many_samples(ticks + t_grid.size, f"{trajectory.duration:.4g} s at {rate:g} Hz", max_samples)
     base = np.unique(np.r_[t_grid, np.arange(0.0, trajectory.duration, 1.0 / rate), trajectory.duration])
 
     def count(t):
@@ -290,6 +314,9 @@ def sample_times(trajectory: Trajectory, samples_per_interval: int = 10, rate: f
     if short.size:  # an extra time coincided with a tick: fill those intervals evenly as well
         frac = np.arange(samples_per_interval) / samples_per_interval
         t = np.unique(np.r_[t, (t_grid[short, None] + np.diff(t_grid)[short, None] * frac).ravel()])
+    if t.size > max_samples:
+        raise _too_many_samples(t.size, f"{trajectory.duration:.4g} s at {rate:g} Hz and {samples_per_interval} "
+                                        f"per grid interval", max_samples)
     return t
 
 
@@ -300,6 +327,10 @@ def hazard_energy(robot, hazards, q, dq, mode, human_position=None):
     towards the person counts (``u . v > 0``; always so for the ``worst`` and ``velocity`` directions).
     Also returns the normal speeds [m/s or per unit sdot] and effective masses [kg], shape (len(q), H).
     """
+    if q.shape[0] > _CHUNK:  # in blocks, so that the per-sample work arrays stay small
+        parts = [hazard_energy(robot, hazards, q[i:i + _CHUNK], dq[i:i + _CHUNK], mode, human_position)
+                 for i in range(0, q.shape[0], _CHUNK)]
+        return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
     energy = np.empty((q.shape[0], len(hazards)))
     speed, mass = np.empty_like(energy), np.empty_like(energy)
     for m_h in sorted({h.human_mass for h in hazards}):
@@ -377,11 +408,12 @@ def certificate_settings(hazards, mode, **extra) -> dict:
 
 
 def certify(robot, trajectory: Trajectory, hazards, mode: str = "worst", *, samples_per_interval: int = 10,
-            rate: float = 1000.0, settings: dict | None = None, human_position=None, grid_kinematics=None):
+            rate: float = 1000.0, settings: dict | None = None, human_position=None, grid_kinematics=None,
+            max_samples: int = MAX_SAMPLES):
     """Exact dense check of a TOPP-RA timed trajectory against every hazard.
 
     Samples: :func:`sample_times` (every ``1/rate`` s and at least ``samples_per_interval`` per grid
-    interval).
+    interval; more than ``max_samples`` raises ``ValueError``).
 
     Returns
     -------
@@ -398,7 +430,7 @@ def certify(robot, trajectory: Trajectory, hazards, mode: str = "worst", *, samp
         reuse them instead of evaluating the robot model again.
     """
     t_grid = trajectory.times
-    t = sample_times(trajectory, samples_per_interval, rate)
+    t = sample_times(trajectory, samples_per_interval, rate, max_samples=max_samples)
     s, sd, _ = trajectory.path_state(t)
     s0, s1 = trajectory.gridpoints[0], trajectory.gridpoints[-1]
     gamma = (s - s0) / (s1 - s0)
@@ -429,7 +461,7 @@ def certify(robot, trajectory: Trajectory, hazards, mode: str = "worst", *, samp
 
 def retime(robot, waypoints, spec: SafetySpec, *, times=None, gridpoints: int = 1000, velocity_limit=None,
            acceleration_limit=None, torque_limit=None, samples_per_interval: int = 10, rate: float = 1000.0,
-           max_iterations: int = 20) -> RetimeResult:
+           max_iterations: int = 20, max_samples: int = MAX_SAMPLES) -> RetimeResult:
     """The fastest trajectory along the path whose every hypothetical collision respects ISO/TS 15066.
 
     Parameters
@@ -450,6 +482,9 @@ def retime(robot, waypoints, spec: SafetySpec, *, times=None, gridpoints: int = 
         Dense re-check: at least this many samples per grid interval, and at ``rate`` [Hz].
     max_iterations : int
         TOPP-RA runs with the safety bound before giving up (>= 1).
+    max_samples : int
+        Most dense samples the certificate may evaluate (:data:`MAX_SAMPLES`); beyond it a clear
+        ``ValueError`` instead of an hour-long check or an exhausted memory.
 
     Returns
     -------
@@ -464,6 +499,9 @@ def retime(robot, waypoints, spec: SafetySpec, *, times=None, gridpoints: int = 
         raise ValueError(f"samples_per_interval must be an integer >= 1, got {samples_per_interval!r}")
     if not (rate > 0 and math.isfinite(rate)):
         raise ValueError(f"rate must be a positive number of Hz, got {rate!r}")
+    if (gridpoints - 1) * samples_per_interval + 1 > max_samples:
+        raise _too_many_samples((gridpoints - 1) * samples_per_interval + 1,
+                                f"{gridpoints - 1} grid intervals x {samples_per_interval}", max_samples)
     path = as_path(waypoints, robot.nq, times)
     hazards = resolve(spec, robot)
     s0, s1 = path.path_interval
@@ -496,6 +534,7 @@ def retime(robot, waypoints, spec: SafetySpec, *, times=None, gridpoints: int = 
         cert, violations = certify(robot, trajectory, hazards, spec.mode,
                                    samples_per_interval=samples_per_interval, rate=rate,
                                    human_position=spec.human_position, grid_kinematics=(unit_speed, grid_mass),
+                                   max_samples=max_samples,
                                    settings={"contact": spec.contact, "limits": spec.limit_set, "robot": robot.name,
                                              "human_position_m": spec.human_position})
         if cert.passed:

@@ -422,3 +422,13 @@ def test_bad_input_in_process(work, capsys):
         leftovers = [f for f in os.listdir(d) if f.startswith(f"out{k}") or f".out{k}" in f]
         assert not leftovers, (argv, leftovers)
     assert not [f for f in os.listdir(d) if ".part" in f]
+
+
+def test_check_of_a_very_long_trajectory_is_refused(work, capsys):
+    d = work.dir
+    head = "t," + ",".join(work.names)
+    path = _write(d / "long.csv", f"{head}\n0,0,-1.2,1.5,-1.9,-1.57,0\n1e5,0.1,-1.2,1.5,-1.9,-1.57,0\n")
+    assert cli.main(["check", path, "--certificate", str(d / "long.json")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "1e+05 s at 1000 Hz" in err and "in parts" in err
+    assert not (d / "long.json").exists()

@@ -463,7 +463,7 @@ def test_spec_type(robot):
 
 @pytest.mark.parametrize("grid", [2, 1, 0, -3, 2.5])
 def test_gridpoints_below_three(robot, grid):
-    with pytest.raises(ValueError, match=r"gridpoints must be an integer >= 3"):
+    with pytest.raises(ValueError, match=r"gridpoints must be an integer from 3 to 1000000"):
         planner.retime(robot, _short_path(), SPEC, gridpoints=grid)
 
 
@@ -723,3 +723,40 @@ def test_robot_with_armature_does_not_warn(robot, line_waypoints, recwarn):
     assert not [w for w in recwarn if "armature" in str(w.message)]
     assert res.certificate.settings["armature_kg_m2"] == pytest.approx(robot.armature.tolist())
     assert min(res.certificate.settings["armature_kg_m2"]) > 0
+
+
+# ------------------------------------------------------------------------ sample budget and memory
+
+def test_too_many_grid_points_is_a_clear_error(robot):
+    with pytest.raises(ValueError, match=r"gridpoints must be an integer from 3 to 1000000, got 1000001"):
+        planner.time_optimal(robot, _short_path(), gridpoints=1_000_001)
+    with pytest.raises(ValueError, match=r"would need 3e\+06 samples \(299999 grid intervals x 10\)"):
+        planner.retime(robot, _short_path(), SPEC, gridpoints=300_000)
+
+
+def test_a_motion_too_slow_to_check_is_a_clear_error(robot, line_waypoints):
+    """A limit that allows almost no speed (here a 1e9 kg payload) makes the safe motion last hours; the
+    check refuses before allocating its samples instead of exhausting memory."""
+    heavy = robots.with_payload(robot, 1e9, [0, 0, 0], radius=0.1)
+    clamped = planner.SafetySpec(sites=list(SITES), body_region="forehead")  # mu = robot mass: huge
+    with pytest.raises(ValueError, match=r"dense check would need .* samples \(.* s at 1000 Hz\), more than "
+                                         r"max_samples = 2000000"):
+        planner.retime(heavy, line_waypoints, clamped, gridpoints=50)
+    res = planner.retime(robot, line_waypoints, SPEC, gridpoints=50)
+    with pytest.raises(ValueError, match=r"more than max_samples = 100"):
+        planner.sample_times(res.trajectory, max_samples=100)
+    assert planner.sample_times(res.trajectory).size <= planner.MAX_SAMPLES
+
+
+def test_hazard_energy_in_blocks_equals_one_block(robot, monkeypatch):
+    """Long inputs are evaluated in blocks (bounded memory); the numbers are the same."""
+    hazards = planner.resolve(SPEC, robot)
+    rng = np.random.default_rng(5)
+    q = Q0 + rng.uniform(-0.5, 0.5, (1003, 6))
+    dq = rng.normal(size=(1003, 6))
+    whole = planner.hazard_energy(robot, hazards, q, dq, "worst")
+    monkeypatch.setattr(sys.modules["planner.retime"], "_CHUNK", 100)
+    blocks = planner.hazard_energy(robot, hazards, q, dq, "worst")
+    for a, b in zip(whole, blocks):
+        assert a.shape == (1003, len(hazards))
+        np.testing.assert_array_equal(a, b)

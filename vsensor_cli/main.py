@@ -654,6 +654,11 @@ def check_trajectory(robot, samples, spec, rate=1000.0):
     else:
         spline = CubicSpline(ts, samples.q)
         interp = "scipy CubicSpline of the positions (not-a-knot)"
+    n_ticks = (ts[-1] - ts[0]) * rate
+    if n_ticks + ts.size > planner.MAX_SAMPLES:
+        raise CliError(f"{samples.source}: checking {ts[-1] - ts[0]:.4g} s at {rate:g} Hz would take "
+                       f"{n_ticks + ts.size:.4g} samples, more than {planner.MAX_SAMPLES}; check it in parts, or at a "
+                       f"lower --rate")
     t = np.unique(np.r_[ts, np.arange(ts[0], ts[-1], 1.0 / rate), ts[-1]])
     q, qd = spline(t), spline(t, 1)
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
