@@ -8,10 +8,11 @@
 from . import ssm
 from .reference import ReferenceResult, time_optimal_reference
 from .retime import (MAX_GRIDPOINTS, MAX_SAMPLES, Certificate, HazardReport, RetimeResult, certificate_settings,
-                     certify, check_samples, hazard_energy, retime, sample_times, time_optimal)
+                     certify, check_position_limits, check_samples, hazard_energy, retime, sample_times, time_optimal)
 from .spec import SafetySpec, resolve, warn_if_no_armature
 from .trajectory import Trajectory, as_path
 
 __all__ = ["MAX_GRIDPOINTS", "MAX_SAMPLES", "Certificate", "HazardReport", "ReferenceResult", "RetimeResult",
-           "SafetySpec", "Trajectory", "as_path", "certificate_settings", "certify", "check_samples", "hazard_energy", "resolve", "retime", "sample_times",
+           "SafetySpec", "Trajectory", "as_path", "certificate_settings", "certify", "check_position_limits",
+           "check_samples", "hazard_energy", "resolve", "retime", "sample_times",
            "ssm", "time_optimal", "time_optimal_reference", "warn_if_no_armature"]

@@ -202,6 +202,27 @@ MAX_SAMPLES = 2_000_000
 _CHUNK = 50_000
 
 
+def check_position_limits(robot, q, gamma=None, *, times=None) -> None:
+    """Raise ``ValueError`` if a configuration leaves the robot's joint position limits.
+
+    Parameters
+    ----------
+    robot : robots.Robot
+    q : ndarray (n, nq)
+        Joint positions [rad, or m for a prismatic joint].
+    gamma, times : ndarray (n,), optional
+        Normalised path position or time [s] of each row, named in the message (else the row index).
+    """
+    lim = robot.position_limits
+    bad = (q < lim[:, 0] - 1e-9) | (q > lim[:, 1] + 1e-9)
+    if bad.any():
+        i, j = (int(k) for k in np.argwhere(bad)[0])
+        where = (f"at gamma = {gamma[i]:.4f}" if gamma is not None else
+                 f"at t = {times[i]:.4g} s" if times is not None else f"in sample {i}")
+        raise ValueError(f"the path leaves the position limits of joint {robot.joint_names[j]!r}: {q[i, j]:.6g} "
+                         f"{where}, limits [{lim[j, 0]:.6g}, {lim[j, 1]:.6g}]")
+
+
 def _check_gridpoints(gridpoints):
     if not isinstance(gridpoints, (int, np.integer)) or not 3 <= gridpoints <= MAX_GRIDPOINTS:
         # a rest-to-rest motion needs an interior grid point to move at all
@@ -252,6 +273,7 @@ def time_optimal(robot, waypoints, *, times=None, gridpoints: int = 1000, x_uppe
     _check_gridpoints(gridpoints)
     path = as_path(waypoints, robot.nq, times)
     grid = np.linspace(*path.path_interval, gridpoints)
+    check_position_limits(robot, path(grid), np.linspace(0.0, 1.0, gridpoints))
     constraints = _kinematic_constraints(robot, velocity_limit, acceleration_limit, torque_limit)
     if x_upper is not None:
         bound = x_upper(grid, path(grid), path(grid, 1)) if callable(x_upper) else x_upper
@@ -436,6 +458,7 @@ def certify(robot, trajectory: Trajectory, hazards, mode: str = "worst", *, samp
     gamma = (s - s0) / (s1 - s0)
     if grid_kinematics is None:
         q, qd = trajectory.path(s), trajectory.path(s, 1) * sd[:, None]
+        check_position_limits(robot, q, gamma)
         reports, energy_ratio = check_samples(robot, hazards, t, q, qd, gamma, mode, human_position)
     else:
         unit_speed, grid_mass = grid_kinematics
@@ -445,6 +468,7 @@ def certify(robot, trajectory: Trajectory, hazards, mode: str = "worst", *, samp
         speed, mass = np.empty((t.size, len(hazards))), np.empty((t.size, len(hazards)))
         speed[at_grid], mass[at_grid] = unit_speed * trajectory.sdot[:, None], grid_mass
         q, qd = trajectory.path(s[rest]), trajectory.path(s[rest], 1) * sd[rest, None]
+        check_position_limits(robot, q, gamma[rest])
         _, speed[rest], mass[rest] = hazard_energy(robot, hazards, q, qd, mode, human_position)
         energy = _transferable_energy(speed, mass, np.array([h.human_mass for h in hazards]))
         reports, energy_ratio = _check(hazards, t, gamma, energy, speed, mass)
@@ -506,6 +530,7 @@ def retime(robot, waypoints, spec: SafetySpec, *, times=None, gridpoints: int = 
     hazards = resolve(spec, robot)
     s0, s1 = path.path_interval
     grid = np.linspace(s0, s1, gridpoints)
+    check_position_limits(robot, path(grid), (grid - s0) / (s1 - s0))
     kinematic = _kinematic_constraints(robot, velocity_limit, acceleration_limit, torque_limit)
     sd_kin = _solve(kinematic, path, grid)
     if sd_kin is None:

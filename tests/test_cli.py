@@ -432,3 +432,18 @@ def test_check_of_a_very_long_trajectory_is_refused(work, capsys):
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "1e+05 s at 1000 Hz" in err and "in parts" in err
     assert not (d / "long.json").exists()
+
+
+def test_trajectory_outside_the_joint_limits_is_refused(work, capsys):
+    d = work.dir
+    head = "t," + ",".join(work.names)
+    path = _write(d / "far.csv", f"{head}\n0,0,-1.2,1.5,-1.9,-1.57,0\n1,7,-1.2,1.5,-1.9,-1.57,0\n")
+    assert cli.main(["check", path, "--certificate", str(d / "far.json")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1
+    assert "far.csv: the trajectory leaves the position limits of joint 'shoulder_pan_joint'" in err
+    assert "limits [-6.28319, 6.28319]" in err and not (d / "far.json").exists()
+    assert cli.main(["retime", _write(d / "farpath.csv", "0,-1.2,1.5,-1.9,-1.57,0\n7,-1.2,1.5,-1.9,-1.57,0\n"),
+                     "--out", str(d / "farpath_t.csv")]) == 2
+    assert "position limits of joint 'shoulder_pan_joint'" in capsys.readouterr().err
+    assert not (d / "farpath_t.csv").exists()

@@ -760,3 +760,22 @@ def test_hazard_energy_in_blocks_equals_one_block(robot, monkeypatch):
     for a, b in zip(whole, blocks):
         assert a.shape == (1003, len(hazards))
         np.testing.assert_array_equal(a, b)
+
+
+def test_path_outside_the_joint_position_limits_is_refused(line_waypoints):
+    """A path the robot cannot follow (here joint 1 beyond a narrowed limit) is bad input, not a
+    certificate: retime, time_optimal and the SSM retime say which joint, where and the limits."""
+    lim = np.tile([-2 * np.pi, 2 * np.pi], (6, 1))
+    lim[0] = [-0.5, 0.5]  # shoulder pan: the line goes from 0 to 1.2 rad
+    narrow = robots.ur5(position_limits=lim)
+    message = r"leaves the position limits of joint 'shoulder_pan_joint': 0.5\d* at gamma = 0.\d+, limits \[-0.5, 0.5\]"
+    with pytest.raises(ValueError, match=message):
+        planner.retime(narrow, line_waypoints, SPEC, gridpoints=50)
+    with pytest.raises(ValueError, match=message):
+        planner.time_optimal(narrow, line_waypoints, gridpoints=50)
+    with pytest.raises(ValueError, match=message):
+        planner.ssm.retime(narrow, line_waypoints, SPEC, [planner.ssm.PointZone((1.0, 0.0, 0.5))], gridpoints=50)
+    lim[0] = [-0.5, 1.2 + 1e-12]  # the end is at the limit: allowed
+    planner.time_optimal(robots.ur5(position_limits=lim), line_waypoints, gridpoints=50)
+    with pytest.raises(ValueError, match=r"at t = 0.5 s"):
+        planner.check_position_limits(narrow, np.array([[0.1] * 6, [0.6] + [0.0] * 5]), times=np.array([0.0, 0.5]))

@@ -664,6 +664,10 @@ def check_trajectory(robot, samples, spec, rate=1000.0):
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
         raise CliError(f"{samples.source}: the interpolated trajectory is not finite")
     duration = float(ts[-1] - ts[0])
+    try:
+        planner.check_position_limits(robot, q, times=t)
+    except ValueError as exc:
+        raise CliError(f"{samples.source}: {str(exc).replace('the path', 'the trajectory')}") from None
     reports, _ = planner.check_samples(robot, hazards, t, q, qd, (t - ts[0]) / duration, spec.mode, spec.human_position)
     settings = planner.certificate_settings(hazards, spec.mode, contact=spec.contact, limits=spec.limit_set,
                                        robot=robot.name, human_position_m=spec.human_position,

@@ -9,7 +9,8 @@ import numpy as np
 
 import vsensor as vs
 
-from ..retime import MARGIN, _check_gridpoints, _finite_bound, _kinematic_constraints, _SafetyBound, _solve, sample_times
+from ..retime import (MARGIN, _check_gridpoints, _finite_bound, _kinematic_constraints, _SafetyBound, _solve,
+                      check_position_limits, sample_times)
 from ..spec import SafetySpec
 from ..trajectory import Trajectory, as_path
 from .approach import _approach, _pairs, _pfl_closing, _site_states
@@ -158,6 +159,7 @@ def certify(robot, trajectory: Trajectory, spec: SafetySpec, zones, separation: 
     q, qd = trajectory.path(s), trajectory.path(s, 1) * sd[:, None]
     s0, s1 = trajectory.gridpoints[0], trajectory.gridpoints[-1]
     gamma = (s - s0) / (s1 - s0)
+    check_position_limits(robot, q, gamma)
     interval = np.clip(np.searchsorted(trajectory.gridpoints, s, side="right") - 1, 0, trajectory.times.size - 2)
     worst_interval = np.zeros(trajectory.times.size - 1)
     reports = []
@@ -242,6 +244,7 @@ def retime(robot, waypoints, spec: SafetySpec, zones, *, separation: SeparationM
     path = as_path(waypoints, robot.nq, times)
     s0, s1 = path.path_interval
     grid = np.linspace(s0, s1, gridpoints)
+    check_position_limits(robot, path(grid), (grid - s0) / (s1 - s0))
     kinematic = _kinematic_constraints(robot, velocity_limit, acceleration_limit, torque_limit)
     sd_kin = _solve(kinematic, path, grid)
     if sd_kin is None:
