@@ -198,8 +198,9 @@ MAX_GRIDPOINTS = 1_000_000
 #: well under 1 GB here); more usually means a limit that allows almost no speed.
 MAX_SAMPLES = 2_000_000
 
-#: Samples evaluated together by :func:`hazard_energy` (bounds its memory at about 100 MB).
-_CHUNK = 50_000
+#: (sample, hazard) pairs evaluated together by :func:`hazard_energy` (bounds its memory at about 100 MB):
+#: 50 000 samples of 3 hazards, fewer samples per block for more hazards.
+_CHUNK = 150_000
 
 
 def check_position_limits(robot, q, gamma=None, *, times=None) -> None:
@@ -349,9 +350,10 @@ def hazard_energy(robot, hazards, q, dq, mode, human_position=None):
     towards the person counts (``u . v > 0``; always so for the ``worst`` and ``velocity`` directions).
     Also returns the normal speeds [m/s or per unit sdot] and effective masses [kg], shape (len(q), H).
     """
-    if q.shape[0] > _CHUNK:  # in blocks, so that the per-sample work arrays stay small
-        parts = [hazard_energy(robot, hazards, q[i:i + _CHUNK], dq[i:i + _CHUNK], mode, human_position)
-                 for i in range(0, q.shape[0], _CHUNK)]
+    block = max(100, _CHUNK // max(len(hazards), 1))
+    if q.shape[0] > block:  # in blocks, so that the per-sample work arrays stay small
+        parts = [hazard_energy(robot, hazards, q[i:i + block], dq[i:i + block], mode, human_position)
+                 for i in range(0, q.shape[0], block)]
         return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
     energy = np.empty((q.shape[0], len(hazards)))
     speed, mass = np.empty_like(energy), np.empty_like(energy)

@@ -19,11 +19,11 @@ from .kinematics import MODES, SiteKinematics, effective_mass, site_energy, site
 from .model import (DEFAULT_ACCELERATION_LIMIT, Robot, Segment, Site, from_model, from_urdf, with_armature,
                     with_payload)
 from .paths import JointPath, cartesian_line, cartesian_path, frame_pose, solve_ik
-from .sites import add_site, add_sites, sample_sites
+from .sites import MAX_SAMPLED_SITES, add_site, add_sites, sample_sites
 from .ur import PAPER_LINK_RADIUS, UR_GEAR_RATIO, UR_ROTOR_INERTIA, ur3, ur5, ur_armature
 
 __all__ = [
-    "DEFAULT_ACCELERATION_LIMIT", "EXAMPLE_ROBOTS", "JointPath", "MODES", "PAPER_LINK_RADIUS", "Robot", "Segment",
+    "DEFAULT_ACCELERATION_LIMIT", "EXAMPLE_ROBOTS", "MAX_SAMPLED_SITES", "JointPath", "MODES", "PAPER_LINK_RADIUS", "Robot", "Segment",
     "Site", "SiteKinematics", "UR_GEAR_RATIO", "UR_ROTOR_INERTIA", "add_site", "add_sites", "cartesian_line",
     "cartesian_path", "effective_mass", "example_robot", "frame_pose", "from_model", "from_urdf", "sample_sites",
     "site_energy", "site_jacobians", "site_kinematics", "solve_ik", "ur3", "ur5", "ur_armature", "with_armature",

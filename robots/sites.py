@@ -77,6 +77,11 @@ def add_site(robot: Robot, name: str, parent: str, point, impactor, axis=None) -
     return add_sites(robot, [(name, parent, point, impactor, axis)])
 
 
+#: Most sites :func:`sample_sites` puts on a robot (1 mm apart on a UR5's arm is about 1 500; every site is
+#: checked at every dense sample, so more cost time without telling more).
+MAX_SAMPLED_SITES = 1000
+
+
 def sample_sites(robot: Robot, spacing: float = 0.05, radius: float | None = None, links=None) -> Robot:
     """Cover the arm with cylinder sites spaced at most ``spacing`` apart along every link.
 
@@ -104,10 +109,16 @@ def sample_sites(robot: Robot, spacing: float = 0.05, radius: float | None = Non
     links = robot.links if links is None else tuple(links)
     if not links:
         raise ValueError(f"robot {robot.name!r} has no link segments to sample")
-    specs = []
-    for k, seg in enumerate(links):
+    for seg in links:
         if not isinstance(seg, Segment):
             raise ValueError(f"links must be Segment objects, got {seg!r}")
+    total = sum(max(1, math.ceil(seg.length / spacing - 1e-12)) for seg in links)
+    if total > MAX_SAMPLED_SITES:
+        length = sum(seg.length for seg in links)
+        raise ValueError(f"spacing {spacing:g} m would put {total} sites on the {length:.3g} m of links, more than "
+                         f"{MAX_SAMPLED_SITES}; use a spacing of at least {length / MAX_SAMPLED_SITES:.2g} m")
+    specs = []
+    for k, seg in enumerate(links):
         n = max(1, math.ceil(seg.length / spacing - 1e-12))
         for i in range(n):
             t = (i + 0.5) / n

@@ -401,6 +401,8 @@ def test_bad_input_in_process(work, capsys):
         (["retime", str(d / "path.csv"), "--robot", "nobot", "--out", "OUT.csv"], ["'nobot'", "ur5, ur3"]),
         (["retime", str(d / "path.csv"), "--robot", "no.urdf", "--out", "OUT.csv"], ["no.urdf", "not found"]),
         (["retime", str(d / "path.csv"), "--armature", "0.1,-1", "--out", "OUT.csv"], ["--armature", "-1"]),
+        (["retime", str(d / "path.csv"), "--rate", "20000", "--out", "OUT.csv"], ["--rate", "at most 10000 Hz"]),
+        (["retime", str(d / "path.csv"), "--site-spacing", "1e-5", "--out", "OUT.csv"], ["spacing 1e-05 m", "1000"]),
         (["retime", str(d / "path.csv"), "--armature", "1,2", "--out", "OUT.csv"], ["--armature", "1 or 6"]),
         (["retime", str(d / "path.csv"), "--spec", _write(d / "bad.yaml", "sites: [A]\ncolour: red\n"),
           "--out", "OUT.csv"], ["bad.yaml", "colour"]),
@@ -447,3 +449,12 @@ def test_trajectory_outside_the_joint_limits_is_refused(work, capsys):
                      "--out", str(d / "farpath_t.csv")]) == 2
     assert "position limits of joint 'shoulder_pan_joint'" in capsys.readouterr().err
     assert not (d / "farpath_t.csv").exists()
+
+
+def test_output_that_would_need_too_many_samples_is_refused(work, capsys, monkeypatch):
+    d = work.dir
+    monkeypatch.setattr(planner, "MAX_SAMPLES", 100)  # the output of this retime has ~700 samples at 500 Hz
+    assert cli.main(["retime", str(d / "path.csv"), "--gridpoints", "50", "--out", str(d / "many.csv")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "more than 100; use a lower --rate" in err
+    assert not (d / "many.csv").exists() and not (d / "many.certificate.json").exists()

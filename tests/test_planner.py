@@ -755,7 +755,7 @@ def test_hazard_energy_in_blocks_equals_one_block(robot, monkeypatch):
     q = Q0 + rng.uniform(-0.5, 0.5, (1003, 6))
     dq = rng.normal(size=(1003, 6))
     whole = planner.hazard_energy(robot, hazards, q, dq, "worst")
-    monkeypatch.setattr(sys.modules["planner.retime"], "_CHUNK", 100)
+    monkeypatch.setattr(sys.modules["planner.retime"], "_CHUNK", 100 * len(hazards))  # 100 samples a block
     blocks = planner.hazard_energy(robot, hazards, q, dq, "worst")
     for a, b in zip(whole, blocks):
         assert a.shape == (1003, len(hazards))

@@ -261,3 +261,13 @@ def test_builtin_ur5_against_example_robot_data_urdf():
     assert 0.1 < rel < 0.9
     urdf_upper_arm_com = erd.model.inertias[2].lever
     np.testing.assert_allclose(urdf_upper_arm_com, [0, 0, 0.28])
+
+
+def test_sample_sites_refuses_a_spacing_that_gives_too_many_sites():
+    robot = robots.ur5()
+    with pytest.raises(ValueError, match=r"spacing 0.0001 m would put \d+ sites on the .* m of links, more than 1000; "
+                                         r"use a spacing of at least"):
+        robots.sample_sites(robot, spacing=1e-4)
+    length = sum(seg.length for seg in robot.links)
+    ok = robots.sample_sites(robot, spacing=length / 900)
+    assert 900 <= len(ok.sites) - len(robot.sites) <= robots.MAX_SAMPLED_SITES

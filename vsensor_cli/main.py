@@ -87,6 +87,17 @@ def xyz(text):
     return [_number(p, "every coordinate") for p in parts]
 
 
+#: Highest --rate [Hz]: robot controllers take trajectory points at 125 Hz to 8 kHz.
+MAX_RATE = 10_000.0
+
+
+def rate_hz(text):
+    v = positive(text)
+    if v > MAX_RATE:
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_RATE:g} Hz (a controller's rate), got {text!r}")
+    return v
+
+
 def grid_int(text):
     try:
         v = int(text)
@@ -610,9 +621,14 @@ def sampled_output(robot, spec, traj, rate, max_rounds=12):
 
     from .io import Samples
 
+    import planner
+
     scale = 1.0
     for _ in range(max_rounds):
         T = traj.duration * scale
+        if T * rate + 1 > planner.MAX_SAMPLES:
+            raise CliError(f"writing {T:.4g} s at {rate:g} Hz would take {T * rate + 1:.4g} samples, more than "
+                           f"{planner.MAX_SAMPLES}; use a lower --rate")
         t = np.r_[np.arange(0.0, T, 1.0 / rate), T]
         tau = np.minimum(t / scale, traj.duration)
         q, qd, qdd = traj(tau), traj.velocity(tau) / scale, traj.acceleration(tau) / scale**2
@@ -645,6 +661,11 @@ def check_trajectory(robot, samples, spec, rate=1000.0):
 
     hazards = planner.resolve(spec, robot)
     ts = samples.t
+    n_ticks = (ts[-1] - ts[0]) * rate
+    if n_ticks + ts.size > planner.MAX_SAMPLES:
+        raise CliError(f"{samples.source}: checking {ts[-1] - ts[0]:.4g} s at {rate:g} Hz would take "
+                       f"{n_ticks + ts.size:.4g} samples, more than {planner.MAX_SAMPLES}; check it in parts, or at a "
+                       f"lower --rate")
     if samples.qd is not None and samples.qdd is not None:
         spline = BPoly.from_derivatives(ts, np.stack([samples.q, samples.qd, samples.qdd], axis=1))
         interp = "quintic Hermite, scipy BPoly.from_derivatives (given positions, velocities, accelerations)"
@@ -654,11 +675,6 @@ def check_trajectory(robot, samples, spec, rate=1000.0):
     else:
         spline = CubicSpline(ts, samples.q)
         interp = "scipy CubicSpline of the positions (not-a-knot)"
-    n_ticks = (ts[-1] - ts[0]) * rate
-    if n_ticks + ts.size > planner.MAX_SAMPLES:
-        raise CliError(f"{samples.source}: checking {ts[-1] - ts[0]:.4g} s at {rate:g} Hz would take "
-                       f"{n_ticks + ts.size:.4g} samples, more than {planner.MAX_SAMPLES}; check it in parts, or at a "
-                       f"lower --rate")
     t = np.unique(np.r_[ts, np.arange(ts[0], ts[-1], 1.0 / rate), ts[-1]])
     q, qd = spline(t), spline(t, 1)
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
@@ -914,7 +930,7 @@ def build_parser():
     _spec_options(sp)
     sp.add_argument("--gridpoints", type=grid_int, metavar="N", help="TOPP-RA grid points, >= 3 (default 1000)")
     sp.add_argument("--out", metavar="FILE", help="trajectory: .csv (t, q, qd, qdd) or .json (ROS JointTrajectory)")
-    sp.add_argument("--rate", type=positive, default=500.0, metavar="HZ", help="output sample rate [Hz] (default 500)")
+    sp.add_argument("--rate", type=rate_hz, default=500.0, metavar="HZ", help="output sample rate [Hz] (default 500)")
     sp.add_argument("--certificate", metavar="FILE.json",
                     help="certificate (default: <out stem>.certificate.json next to --out)")
     sp.add_argument("--report", metavar="DIR", help="also write figures into DIR (vsensor_cli.report)")
@@ -926,7 +942,7 @@ def build_parser():
     sp.add_argument("path", metavar="TRAJ", help="timed trajectory: CSV with a t/time column [s] or JSON with "
                                                  "time_from_start")
     _spec_options(sp)
-    sp.add_argument("--rate", type=positive, default=1000.0, metavar="HZ",
+    sp.add_argument("--rate", type=rate_hz, default=1000.0, metavar="HZ",
                     help="check rate [Hz] between the samples (default 1000)")
     sp.add_argument("--certificate", metavar="FILE.json", help="also write the check result as JSON")
     sp.set_defaults(func=cmd_check, gridpoints=None)
@@ -955,7 +971,7 @@ def build_parser():
                        help=text)
     g.add_argument("--ssm-only", dest="ssm_only", action="store_true",
                    help="stop before contact (v_PFL = 0) instead of allowing the PFL-safe contact speed")
-    sp.add_argument("--rate", type=positive, default=500.0, metavar="HZ", help="controller rate [Hz] (default 500)")
+    sp.add_argument("--rate", type=rate_hz, default=500.0, metavar="HZ", help="controller rate [Hz] (default 500)")
     sp.add_argument("--out-dir", dest="out_dir", required=True, metavar="DIR", help="folder for override.csv/.png")
     sp.set_defaults(func=cmd_replay, gridpoints=None)
     return p
