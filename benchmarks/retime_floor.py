@@ -23,12 +23,15 @@ from __future__ import annotations
 
 import argparse
 import ctypes
+import os
+import platform
 import re
 import shutil
 import statistics
 import subprocess
 import sys
 import sysconfig
+from importlib import metadata
 import tempfile
 import time
 from pathlib import Path
@@ -133,6 +136,7 @@ def main(argv=None) -> None:
     ap.add_argument("--compiled", action="store_true", help="also build and time the C++ loop (needs g++)")
     ap.add_argument("--rounds", type=int, default=9)
     ap.add_argument("--gridpoints", type=int, default=1000)
+    ap.add_argument("--out", metavar="FILE.md", help="also write the figures to this Markdown file")
     args = ap.parse_args(argv)
     ta.setup_logging("WARNING")
     n = args.gridpoints
@@ -184,21 +188,35 @@ def main(argv=None) -> None:
                 raise RuntimeError(f"compiled retime differs: {res_c.duration} vs {res.duration}")
             fns["retime + certificate, C++ loop in place"] = retime_compiled
 
+    load = os.getloadavg()[0]
     med = _rounds(fns, args.rounds)
     base = med["plain TOPP-RA"]
-    print(f"UR5 paper scenario, sites A, B, C, N = {n}, {t.size} dense samples ({t.size - traj.gridpoints.size} "
-          f"besides the grid points), medians of {args.rounds} interleaved rounds")
+    lines = [f"UR5 paper scenario, sites A, B, C, N = {n}, {t.size} dense samples ({t.size - traj.gridpoints.size} "
+             f"besides the grid points), medians of {args.rounds} interleaved rounds (load average {load:.2f} at "
+             f"the start)", "", "| part | time | x plain TOPP-RA |", "|---|---|---|"]
     width = max(len(k) for k in med)
     for k, v in med.items():
         print(f"{k:<{width}} {v * 1e3:8.1f} ms {v / base:6.2f}x")
+        lines.append(f"| {k.strip()} | {v * 1e3:.1f} ms | {v / base:.2f} |")
     two = med["TOPP-RA kinematic-only (T_kin)"] + med["TOPP-RA with the safety bound"]
     py = med[f"pinocchio calls, Python loop ({n_cfg} configurations)"]
-    print(f"floor, two TOPP-RA runs + the pinocchio calls (Python loop): {(two + py) / base:.2f}x")
+    derived = [f"floor, two TOPP-RA runs + the pinocchio calls (Python loop): {(two + py) / base:.2f}x"]
     if compiled is not None:
         cc = med["pinocchio calls, C++ loop (same calls)"]
-        print(f"floor, two TOPP-RA runs + the pinocchio calls (C++ loop):   {(two + cc) / base:.2f}x")
-    print(f"retime without its kinematic-only run (T_kin computed on demand): "
-          f"{(med['retime + certificate'] - med['TOPP-RA kinematic-only (T_kin)']) / base:.2f}x")
+        derived.append(f"floor, two TOPP-RA runs + the pinocchio calls (C++ loop): {(two + cc) / base:.2f}x")
+    derived.append(f"retime without its kinematic-only run (T_kin computed on demand): "
+                   f"{(med['retime + certificate'] - med['TOPP-RA kinematic-only (T_kin)']) / base:.2f}x")
+    for line in derived:
+        print(line)
+    if args.out:
+        head = (f"# Where the retime's time goes\n\nProduced by `python benchmarks/retime_floor.py"
+                f"{' --compiled' if args.compiled else ''}` on {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} "
+                f"({platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
+                f"{platform.python_version()}, pinocchio {pin.__version__}, toppra {metadata.version('toppra')}).\n\n")
+        tmp = Path(args.out).with_suffix(".md.part")
+        tmp.write_text(head + "\n".join(lines) + "\n\n" + "".join(f"- {d}\n" for d in derived))
+        tmp.replace(args.out)
+        print(f"wrote {args.out}")
 
 
 if __name__ == "__main__":
