@@ -426,25 +426,24 @@ def test_bad_input_in_process(work, capsys):
     assert not [f for f in os.listdir(d) if ".part" in f]
 
 
-def test_check_of_a_very_long_trajectory_is_refused(work, capsys):
+@pytest.mark.parametrize("name, last_row, words", [
+    ("long", "1e5,0.1,-1.2,1.5,-1.9,-1.57,0", ["long.csv: checking 1e+05 s at 1000 Hz", "in parts"]),
+    ("far", "1,7,-1.2,1.5,-1.9,-1.57,0", ["far.csv: the trajectory leaves the position limits of joint "
+                                         "'shoulder_pan_joint'", "limits [-6.28319, 6.28319]"]),
+])
+def test_timed_trajectory_refused(work, capsys, name, last_row, words):
+    """Too long to check at the rate, or outside the joint position limits: one line, exit 2, no file."""
     d = work.dir
     head = "t," + ",".join(work.names)
-    path = _write(d / "long.csv", f"{head}\n0,0,-1.2,1.5,-1.9,-1.57,0\n1e5,0.1,-1.2,1.5,-1.9,-1.57,0\n")
-    assert cli.main(["check", path, "--certificate", str(d / "long.json")]) == 2
+    path = _write(d / f"{name}.csv", f"{head}\n0,0,-1.2,1.5,-1.9,-1.57,0\n{last_row}\n")
+    assert cli.main(["check", path, "--certificate", str(d / f"{name}.json")]) == 2
     err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and "1e+05 s at 1000 Hz" in err and "in parts" in err
-    assert not (d / "long.json").exists()
+    assert len(err.strip().splitlines()) == 1 and all(w in err for w in words), err
+    assert not (d / f"{name}.json").exists()
 
 
-def test_trajectory_outside_the_joint_limits_is_refused(work, capsys):
+def test_path_outside_the_joint_limits_is_not_retimed(work, capsys):
     d = work.dir
-    head = "t," + ",".join(work.names)
-    path = _write(d / "far.csv", f"{head}\n0,0,-1.2,1.5,-1.9,-1.57,0\n1,7,-1.2,1.5,-1.9,-1.57,0\n")
-    assert cli.main(["check", path, "--certificate", str(d / "far.json")]) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1
-    assert "far.csv: the trajectory leaves the position limits of joint 'shoulder_pan_joint'" in err
-    assert "limits [-6.28319, 6.28319]" in err and not (d / "far.json").exists()
     assert cli.main(["retime", _write(d / "farpath.csv", "0,-1.2,1.5,-1.9,-1.57,0\n7,-1.2,1.5,-1.9,-1.57,0\n"),
                      "--out", str(d / "farpath_t.csv")]) == 2
     assert "position limits of joint 'shoulder_pan_joint'" in capsys.readouterr().err
