@@ -478,7 +478,8 @@ def certify(robot, trajectory: Trajectory, hazards, mode: str = "worst", *, samp
     worst_energy_ratio = np.zeros(t_grid.size - 1)
     np.maximum.at(worst_energy_ratio, interval, energy_ratio)
     settings = certificate_settings(hazards, mode, **(settings or {}), samples_per_interval=samples_per_interval,
-                                    rate_hz=rate, armature_kg_m2=np.asarray(robot.model.armature).tolist())
+                                    rate_hz=rate, armature_kg_m2=np.asarray(robot.model.armature).tolist(),
+                                    robot_sources=robot.sources)
     cert = Certificate(passed=all(r.passed for r in reports), hazards=reports, samples=int(t.size),
                        settings=settings)
     bad = np.nonzero(worst_energy_ratio > 0)[0]

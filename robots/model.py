@@ -320,7 +320,9 @@ def with_armature(robot: Robot, armature) -> Robot:
     """A copy of ``robot`` whose reflected motor inertia is ``armature`` [kg m^2] (scalar or (nq,))."""
     model = pin.Model(robot.model)
     model.armature = _checks.per_joint("armature", armature, model.nq, nonnegative=True)
-    return replace(robot, model=model, data=model.createData())
+    note = f"armature {np.asarray(model.armature).tolist()} kg m^2 set by with_armature"
+    return replace(robot, model=model, data=model.createData(),
+                   sources=f"{robot.sources}; {note}" if robot.sources else note)
 
 
 def with_payload(robot: Robot, mass, center_of_mass=(0.0, 0.0, 0.0), *, radius=None, inertia=None,

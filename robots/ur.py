@@ -200,7 +200,10 @@ def _build(kind, *, armature, velocity_limit, acceleration_limit, position_limit
         velocity_limit=velocity_limit, acceleration_limit=acceleration_limit,
         armature=ur_armature(kind) if armature is None else armature, tool_frame="tool0", links=_ur_links(kind),
         sources="UR DH article + CB3 manual (DH); ros-industrial universal_robot physical_parameters.yaml "
-                "(masses, tube sizes), joint_limits.yaml (limits); see robots.ur docstring")
+                "(masses, tube sizes), joint_limits.yaml (limits); thin-tube inertias; "
+                + ("armature ASSUMED (gear ratio 101, estimated rotor inertias)" if armature is None else
+                   "armature given by the caller")
+                + "; see robots.ur docstring")
     if sites:
         seg = {s.frame: s for s in robot.links}
         specs = []

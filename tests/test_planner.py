@@ -723,6 +723,11 @@ def test_robot_with_armature_does_not_warn(robot, line_waypoints, recwarn):
     assert not [w for w in recwarn if "armature" in str(w.message)]
     assert res.certificate.settings["armature_kg_m2"] == pytest.approx(robot.armature.tolist())
     assert min(res.certificate.settings["armature_kg_m2"]) > 0
+    # the certificate says where the robot's parameters come from, assumptions included
+    assert "armature ASSUMED" in res.certificate.settings["robot_sources"]
+    mine = robots.with_armature(robot, 0.5)
+    assert mine.sources.endswith("armature [0.5, 0.5, 0.5, 0.5, 0.5, 0.5] kg m^2 set by with_armature")
+    assert "armature given by the caller" in robots.ur5(armature=0.5).sources
 
 
 # ------------------------------------------------------------------------ sample budget and memory

@@ -688,6 +688,7 @@ def check_trajectory(robot, samples, spec, rate=1000.0):
     settings = planner.certificate_settings(hazards, spec.mode, contact=spec.contact, limits=spec.limit_set,
                                        robot=robot.name, human_position_m=spec.human_position,
                                        armature_kg_m2=np.asarray(robot.model.armature).tolist(),
+                                       robot_sources=robot.sources,
                                        interpolation=interp, rate_hz=rate,
                                        note="worst_gamma is the fraction of the duration (time), not of the path")
     cert = planner.Certificate(passed=all(r.passed for r in reports), hazards=reports,

@@ -196,7 +196,7 @@ def certify(robot, trajectory: Trajectory, spec: SafetySpec, zones, separation: 
     settings = {"separation": m.summary(), "pfl": bool(pfl), "speed_tolerance": SPEED_TOLERANCE,
                 "samples_per_interval": samples_per_interval, "rate_hz": rate, "contact": spec.contact,
                 "limits": spec.limit_set, "robot": robot.name, "energy_margin": MARGIN,
-                "armature_kg_m2": np.asarray(robot.model.armature).tolist(),
+                "armature_kg_m2": np.asarray(robot.model.armature).tolist(), "robot_sources": robot.sources,
                 "direction": "site to nearest zone point; inside a zone: whole speed, largest effective mass",
                 "solver": "vsensor.peak energy method (exact, undamped)"}
     cert = SSMCertificate(passed=all(r.passed for r in reports), reports=tuple(reports), samples=int(t.size),
