@@ -191,11 +191,12 @@ def _solve(constraints, path, gridpoints):
     return sd
 
 
-#: Most grid points a TOPP-RA run accepts (its time and memory grow linearly; ~20 s at this size here).
+#: Most grid points a TOPP-RA run accepts (time and memory grow linearly: `planner.time_optimal` on the
+#: paper path took 43 s and 1.7 GB peak at this size here, 4.7 s at 10^5).
 MAX_GRIDPOINTS = 1_000_000
 
-#: Most dense samples a certificate evaluates by default (about 33 min of motion at 1 kHz, ~10 s and
-#: well under 1 GB here); more usually means a limit that allows almost no speed.
+#: Most dense samples a certificate evaluates by default (about 33 min of motion at 1 kHz); more usually
+#: means a limit that allows almost no speed.
 MAX_SAMPLES = 2_000_000
 
 #: (sample, hazard) pairs evaluated together by :func:`hazard_energy` (bounds its memory at about 100 MB):
