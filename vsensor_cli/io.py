@@ -102,9 +102,34 @@ def read_samples(path) -> Samples:
     return samples
 
 
-def _from_csv(source, text) -> Samples:
-    rows = [(k + 1, row) for k, row in enumerate(csv.reader(io.StringIO(text)))
+def _csv_rows(text):
+    """``(line number, cells)`` of a CSV text's rows, without blank lines and ``#`` comments."""
+    return [(k + 1, row) for k, row in enumerate(csv.reader(io.StringIO(text)))
             if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")]
+
+
+def _numeric_table(source, rows, width, header=None):
+    """The rows as a float array (len(rows), width); every row ``width`` values, each a finite number,
+    else ``ValueError`` naming the line and column (by header name when there is one)."""
+    data = np.empty((len(rows), width))
+    for i, (line, row) in enumerate(rows):
+        if len(row) != width:
+            raise ValueError(f"{source}: line {line} has {len(row)} values, expected {width}"
+                             + (" (as the header)" if header is not None else " (as the first row)"))
+        for j, cell in enumerate(row):
+            name = repr(header[j]) if header is not None else f"{j + 1}"
+            try:
+                v = float(cell)
+            except ValueError:
+                raise ValueError(f"{source}: line {line}, column {name}: {cell.strip()!r} is not a number") from None
+            if not math.isfinite(v):
+                raise ValueError(f"{source}: line {line}, column {name}: value {cell.strip()!r} is not a finite number")
+            data[i, j] = v
+    return data
+
+
+def _from_csv(source, text) -> Samples:
+    rows = _csv_rows(text)
     if not rows:
         raise ValueError(f"{source}: no data rows")
     header = None
@@ -120,20 +145,7 @@ def _from_csv(source, text) -> Samples:
     if not rows:
         raise ValueError(f"{source}: a header but no data rows")
     width = len(header) if header is not None else len(rows[0][1])
-    data = np.empty((len(rows), width))
-    for i, (line, row) in enumerate(rows):
-        if len(row) != width:
-            raise ValueError(f"{source}: line {line} has {len(row)} values, expected {width}"
-                             + (" (as the header)" if header is not None else " (as the first row)"))
-        for j, cell in enumerate(row):
-            name = repr(header[j]) if header is not None else f"{j + 1}"
-            try:
-                v = float(cell)
-            except ValueError:
-                raise ValueError(f"{source}: line {line}, column {name}: {cell.strip()!r} is not a number") from None
-            if not math.isfinite(v):
-                raise ValueError(f"{source}: line {line}, column {name}: value {cell.strip()!r} is not a finite number")
-            data[i, j] = v
+    data = _numeric_table(source, rows, width, header)
     t = qd = qdd = None
     pos_cols, vel_cols, acc_cols, names = [], [], [], []
     if header is None:
@@ -422,8 +434,7 @@ def read_human_track(path) -> HumanTrack:
     times strictly increasing.
     """
     path, text = _read_text(path, "human-track")
-    rows = [(k + 1, row) for k, row in enumerate(csv.reader(io.StringIO(text)))
-            if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")]
+    rows = _csv_rows(text)
     if not rows:
         raise ValueError(f"{path}: no data rows")
     if not all(_is_number(c) for c in rows[0][1]):
@@ -434,18 +445,7 @@ def read_human_track(path) -> HumanTrack:
     if width < 4 or (width - 1) % 3:
         raise ValueError(f"{path}: line {rows[0][0]} has {width} values; expected t followed by x, y, z per point "
                          f"(1 + 3 P values)")
-    data = np.empty((len(rows), width))
-    for i, (line, row) in enumerate(rows):
-        if len(row) != width:
-            raise ValueError(f"{path}: line {line} has {len(row)} values, expected {width} (as the first row)")
-        for j, cell in enumerate(row):
-            try:
-                v = float(cell)
-            except ValueError:
-                raise ValueError(f"{path}: line {line}, column {j + 1}: {cell.strip()!r} is not a number") from None
-            if not math.isfinite(v):
-                raise ValueError(f"{path}: line {line}, column {j + 1}: value {cell.strip()!r} is not a finite number")
-            data[i, j] = v
+    data = _numeric_table(path, rows, width)
     t = data[:, 0]
     if np.any(t < 0):
         i = int(np.argmax(t < 0))
