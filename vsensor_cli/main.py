@@ -87,14 +87,15 @@ def xyz(text):
     return [_number(p, "every coordinate") for p in parts]
 
 
-#: Highest --rate [Hz]: robot controllers take trajectory points at 125 Hz to 8 kHz.
+#: Highest --rate [Hz]: a bound on input (the check and the output grow with the rate), above the rate at
+#: which a robot controller takes trajectory points.
 MAX_RATE = 10_000.0
 
 
 def rate_hz(text):
     v = positive(text)
     if v > MAX_RATE:
-        raise argparse.ArgumentTypeError(f"must be at most {MAX_RATE:g} Hz (a controller's rate), got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_RATE:g} Hz, got {text!r}")
     return v
 
 
