@@ -72,7 +72,9 @@ def as_result(arr: np.ndarray):
 
 
 def reduced_mass(robot_mass: np.ndarray, human_mass: np.ndarray) -> np.ndarray:
-    """Two-body reduced mass mu = M_r*M_h/(M_r+M_h) [kg]; ``human_mass = inf`` gives ``robot_mass``."""
+    """Two-body reduced mass mu = M_r*M_h/(M_r+M_h) [kg] of validated inputs (broadcast);
+    ``human_mass = inf`` gives ``robot_mass``. The formula behind :func:`vsensor.reduced_mass` (which
+    validates its inputs first), for the vsensor functions that have validated theirs already."""
     with np.errstate(invalid="ignore"):
         finite = robot_mass * human_mass / (robot_mass + human_mass)
     return np.where(np.isinf(human_mass), robot_mass, finite)

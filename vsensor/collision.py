@@ -293,7 +293,24 @@ def _adaptive(contact, mu, v0, damping, t_end):
 
 
 def reduced_mass(robot_mass, human_mass):
-    """Reduced mass ``mu = M_r M_h / (M_r + M_h)`` [kg] (broadcast); ``human_mass = inf`` gives ``M_r``."""
+    """Two-body reduced mass ``mu = M_r M_h / (M_r + M_h) = 1 / (1/M_r + 1/M_h)`` [kg].
+
+    The mass that turns the relative speed of robot and body part into the energy of the contact,
+    ``E = mu v^2 / 2``. The project's one implementation: vsensor, robots and the planner use it.
+
+    Parameters
+    ----------
+    robot_mass : float or array_like
+        Effective mass of the robot M_r [kg], positive and finite.
+    human_mass : float or array_like
+        Effective mass of the human body part M_h [kg], positive; ``inf`` for a clamped (constrained)
+        contact, which gives ``mu = M_r`` exactly.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        mu [kg], broadcast over the inputs (a float for scalar inputs).
+    """
     m_r = _checks.positive("robot_mass", robot_mass)
     m_h = _checks.positive("human_mass", human_mass, allow_inf=True)
     return _checks.as_result(_checks.reduced_mass(m_r, m_h))
