@@ -19,14 +19,13 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 # Rewrites benchmarks/results/ (cycle_time.md/.json/.png, speed.md/.json, ssm.md/.json/.png,
-# retime_floor.md); about 6 min on 2 cores (retime_floor.py --compiled builds a C++ loop with g++
-# first). speed.py runs vsensor_speed.py's and planner_speed.py's measurements (each still runs alone).
+# retime_floor.md); about 5 min on 2 cores. speed.py runs vsensor_speed.py's and planner_speed.py's measurements (each still runs alone).
 bench: $(STAMP)
 	$(PY) benchmarks/cycle_time.py
 	$(PY) benchmarks/speed.py
 	$(PY) benchmarks/ssm.py
 	$(PY) benchmarks/robots_kinematics.py
-	$(PY) benchmarks/retime_floor.py --compiled --rounds 15 --out benchmarks/results/retime_floor.md
+	$(PY) benchmarks/retime_floor.py --rounds 15 --out benchmarks/results/retime_floor.md
 
 clean:
 	rm -rf $(VENV) build *.egg-info

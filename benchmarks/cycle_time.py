@@ -52,7 +52,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import robots  # noqa: E402
 import vsensor as vs  # noqa: E402
-from planner import (SafetySpec, Trajectory, certify, hazard_energy, retime, time_optimal,  # noqa: E402
+from planner import (SafetySpec, Trajectory, certify, dense_check, hazard_energy, retime, time_optimal,  # noqa: E402
                      time_optimal_reference)
 from vsensor_speed import machine  # noqa: E402
 
@@ -121,15 +121,15 @@ def worst_ratio(cert) -> float:
     return max(max(h.force_ratio, h.pressure_ratio) for h in cert.hazards)
 
 
-def uniform_slowdown(rob, kin: Trajectory, hazards, max_steps: int = 12):
+def uniform_slowdown(rob, kin: Trajectory, constraints, max_steps: int = 12):
     """Smallest global factor k (sdot / k) found by the energy scaling, verified by certify."""
     k = 1.0
     for step in range(1, max_steps + 1):
         traj = Trajectory.from_sdot(kin.path, kin.gridpoints, kin.sdot / k)
-        cert, violations = certify(rob, traj, hazards)
+        cert, factor = dense_check(rob, traj, constraints)
         if cert.passed:
             return traj, k, step
-        k *= math.sqrt(float(np.max(violations[:, 1]))) * (1.0 + 1e-9)
+        k *= math.sqrt(float(np.max(factor))) * (1.0 + 1e-9)
     raise RuntimeError(f"uniform slowdown not certified after {max_steps} steps (k = {k})")
 
 
@@ -166,26 +166,26 @@ def evaluate(args) -> dict:
     except ValueError as exc:
         row["error"] = f"retime: {exc}"
         return row
-    hazards = res.hazards
+    hazards, constraints = res.hazards, res.constraints
     row["T_safe"] = res.duration
     row["T_kin_retime"] = res.kinematic_duration
     row["retime_iterations"] = res.iterations
     row["ratio_safe"] = worst_ratio(res.certificate)
     row["safe_safe"] = res.certificate.passed
-    cert_kin, _ = certify(rob, kin, hazards)
+    cert_kin = certify(rob, kin, constraints)
     row["ratio_kin"], row["safe_kin"] = worst_ratio(cert_kin), cert_kin.passed
 
-    traj_u, k, steps = uniform_slowdown(rob, kin, hazards)
+    traj_u, k, steps = uniform_slowdown(rob, kin, constraints)
     row["T_uniform"], row["uniform_factor"], row["uniform_certify_calls"] = traj_u.duration, k, steps
-    row["ratio_uniform"], row["safe_uniform"] = worst_ratio(certify(rob, traj_u, hazards)[0]), True
+    row["ratio_uniform"], row["safe_uniform"] = worst_ratio(certify(rob, traj_u, constraints)), True
 
     t250 = time_optimal(rob, wp, gridpoints=grid, x_upper=speed_cap_bound(rob, spec.sites))
-    c250, _ = certify(rob, t250, hazards)
+    c250 = certify(rob, t250, constraints)
     row["T_250"], row["ratio_250"], row["safe_250"] = t250.duration, worst_ratio(c250), c250.passed
 
     bound, e_iso = iso_linear_bound(rob, hazards)
     tiso = time_optimal(rob, wp, gridpoints=grid, x_upper=bound)
-    ciso, _ = certify(rob, tiso, hazards)
+    ciso = certify(rob, tiso, constraints)
     row["T_iso"], row["ratio_iso"], row["safe_iso"] = tiso.duration, worst_ratio(ciso), ciso.passed
     row["E_iso_J"] = float(e_iso[0])
     row["E_star_J"] = float(min(h.energy_budget for h in hazards))

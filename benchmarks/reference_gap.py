@@ -1,4 +1,4 @@
-"""Optimality gap of toppra's TOPP-RA against the IPOPT reference (planner.reference).
+"""Optimality gap of toppra's TOPP-RA against the IPOPT reference (planner.ipopt_reference).
 
 Seeded 6-dof random spline path, symmetric joint velocity/acceleration limits,
 toppra default discretisation (Interpolation) mirrored by the reference. Prints, for
@@ -17,7 +17,7 @@ import toppra.constraint as tc
 
 import robots
 from planner import SafetySpec, retime
-from planner.reference import discrete_duration, time_optimal_reference
+from planner.ipopt_reference import discrete_duration, time_optimal_reference
 
 if hasattr(toppra, "setup_logging"):
     toppra.setup_logging("ERROR")

@@ -41,7 +41,7 @@ def main(out_dir: str = "demo-output") -> None:
     t0 = time.perf_counter()
     result = retime(robot, path.q, spec, gridpoints=1000)
     elapsed = time.perf_counter() - t0
-    before, _ = certify(robot, result.kinematic_trajectory, result.hazards, spec.mode)
+    before = certify(robot, result.kinematic_trajectory, result.constraints)
     after = result.certificate
     print(f"kinematic-only time-optimal cycle: {result.kinematic_duration:6.3f} s")
     print(f"safe (certified) cycle           : {result.duration:6.3f} s   (+{100 * result.cycle_time_loss:.0f} %, "

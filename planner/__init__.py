@@ -3,16 +3,35 @@
 >>> from planner import retime, SafetySpec                      # doctest: +SKIP
 >>> result = retime(robot, waypoints, SafetySpec(sites=["A", "B", "C"], body_region="forehead",
 ...                                              contact="transient", limits="quasi-static"))
+
+Modules: :mod:`planner.spec` (what must hold: :class:`SafetySpec`), :mod:`planner.constraints` (what a safety
+constraint gives the engine), :mod:`planner.pfl` (power and force limiting), :mod:`planner.ssm` (speed and
+separation monitoring), :mod:`planner.engine` (the retime loop, :func:`retime`, :func:`certify`),
+:mod:`planner.toppra_backend` (TOPP-RA with the joint limits), :mod:`planner.sampling` (the dense samples),
+:mod:`planner.sampled` (sampled output as a controller interpolates it),
+:mod:`planner.certificate`, :mod:`planner.profiles` (collision quantities along a motion, for figures), :mod:`planner.trajectory` (paths in, timed trajectories out),
+:mod:`planner.ipopt_reference` (the same discrete problem solved by casadi/IPOPT, for comparison).
 """
 
-from . import ssm
-from .reference import ReferenceResult, time_optimal_reference
-from .retime import (MAX_GRIDPOINTS, MAX_SAMPLES, Certificate, HazardReport, RetimeResult, certificate_settings,
-                     certify, check_position_limits, check_samples, hazard_energy, retime, sample_times, time_optimal)
+from .certificate import Certificate, certificate_settings
+from .constraints import MARGIN, Check, GridBound, Points, SafetyConstraint
+from .engine import (CERTIFIED, STATUS, CertificationError, RetimeResult, certify, constraints_of, dense_check,
+                     retime)
+from .joint_limits import check_position_limits
+from .pfl import HazardReport, PFLConstraint, hazard_energy
+from .profiles import Profiles, profiles
+from .sampled import SampledOutput, certify_samples, interpolate_samples, sample_output
+from .sampling import MAX_SAMPLES, sample_times
 from .spec import SafetySpec, resolve, warn_if_no_armature
+from .toppra_backend import MAX_GRIDPOINTS, SdotBound, time_optimal
 from .trajectory import Trajectory, as_path
 
-__all__ = ["MAX_GRIDPOINTS", "MAX_SAMPLES", "Certificate", "HazardReport", "ReferenceResult", "RetimeResult",
-           "SafetySpec", "Trajectory", "as_path", "certificate_settings", "certify", "check_position_limits",
-           "check_samples", "hazard_energy", "resolve", "retime", "sample_times",
-           "ssm", "time_optimal", "time_optimal_reference", "warn_if_no_armature"]
+from . import ssm  # noqa: E402  (after the engine: its constraint builds on it)
+from .ipopt_reference import ReferenceResult, time_optimal_reference  # noqa: E402
+
+__all__ = ["CERTIFIED", "Certificate", "CertificationError", "Check", "GridBound", "HazardReport", "MARGIN",
+           "MAX_GRIDPOINTS", "MAX_SAMPLES", "PFLConstraint", "Points", "Profiles", "ReferenceResult", "RetimeResult", "STATUS", "SampledOutput",
+           "SafetyConstraint", "SafetySpec", "SdotBound", "Trajectory", "as_path", "certificate_settings", "certify", "certify_samples",
+           "check_position_limits", "constraints_of", "dense_check", "hazard_energy", "interpolate_samples", "profiles", "resolve", "retime",
+           "sample_output", "sample_times", "ssm",
+           "time_optimal", "time_optimal_reference", "warn_if_no_armature"]

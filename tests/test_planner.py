@@ -360,7 +360,7 @@ def test_safety_bound_matches_energy_budget(line_case, robot, contacts, iso_limi
     active = x_safe < x_vel  # where the cap at 2 x_vel does not hide the safety value
     assert active.sum() > 0.5 * ss.size
     # the scan under-estimates e (over-estimates E*/e) by at most ~1e-5 relative
-    np.testing.assert_allclose(x_up[active], (1 - sys.modules["planner.retime"].MARGIN) * x_safe[active], rtol=1e-4)
+    np.testing.assert_allclose(x_up[active], (1 - planner.MARGIN) * x_safe[active], rtol=1e-4)
 
 
 @pytest.fixture(scope="module")
@@ -457,7 +457,7 @@ def test_bad_spec_values():
 
 
 def test_spec_type(robot):
-    with pytest.raises(ValueError, match=r"spec must be a planner.SafetySpec"):
+    with pytest.raises(ValueError, match=r"expected a planner.SafetySpec or a safety constraint, got dict"):
         planner.retime(robot, _short_path(), {"sites": ["A"]}, gridpoints=50)
 
 
@@ -545,8 +545,8 @@ def test_independent_check_and_certify_flag_the_kinematic_only_motion(robot, lin
     traj = planner.Trajectory.from_sdot(spline, grid, sd)
     line_result = _retime_case(robot, "line", line_waypoints)[1]
     assert traj.duration == pytest.approx(line_result.kinematic_duration, rel=1e-6)
-    cert, violations = planner.certify(robot, traj, planner.resolve(SPEC, robot))
-    assert not cert.passed and len(violations) > 0
+    cert, factor = planner.dense_check(robot, traj, planner.constraints_of(robot, SPEC))
+    assert not cert.passed and np.any(factor > 1.0)
     t = dense_times(traj)
     q, qd = traj(t), traj.velocity(t)
     for h in cert.hazards:
@@ -760,7 +760,7 @@ def test_hazard_energy_in_blocks_equals_one_block(robot, monkeypatch):
     q = Q0 + rng.uniform(-0.5, 0.5, (1003, 6))
     dq = rng.normal(size=(1003, 6))
     whole = planner.hazard_energy(robot, hazards, q, dq, "worst")
-    monkeypatch.setattr(sys.modules["planner.retime"], "_CHUNK", 100 * len(hazards))  # 100 samples a block
+    monkeypatch.setattr(sys.modules["planner.pfl"], "_CHUNK", 100 * len(hazards))  # 100 samples a block
     blocks = planner.hazard_energy(robot, hazards, q, dq, "worst")
     for a, b in zip(whole, blocks):
         assert a.shape == (1003, len(hazards))

@@ -1,4 +1,4 @@
-"""Tests for planner.reference: IPOPT direct transcription of toppra's discrete TOPP problem."""
+"""Tests for planner.ipopt_reference: IPOPT direct transcription of toppra's discrete TOPP problem."""
 
 import math
 
@@ -9,7 +9,7 @@ import toppra.algorithm as ta
 import toppra.constraint as tc
 from toppra.constraint import DiscretizationType
 
-from planner.reference import (
+from planner.ipopt_reference import (
     ReferenceResult,
     constraint_violation,
     discrete_duration,

@@ -423,7 +423,7 @@ def test_added_presets_through_the_planner(name):
     assert res.certificate.passed
     worst = max(max(r.force_ratio, r.pressure_ratio) for r in res.certificate.hazards)
     assert worst <= 1.0
-    kin_cert, _ = certify(robot, res.kinematic_trajectory, hazards)
+    kin_cert = certify(robot, res.kinematic_trajectory, spec)
     if kin_cert.passed:  # safety never binds: the retime is the kinematic optimum
         assert res.duration == pytest.approx(res.kinematic_duration, rel=1e-9)
     else:  # it binds: slower than kinematic, and some site touches its limit

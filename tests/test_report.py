@@ -87,7 +87,7 @@ def test_profile_speed_and_mass_match_hazard_energy(case, before_after):
     t = after.time[[100, 300, 500]]
     s, sd, _ = result.trajectory.path_state(t)
     q, qd = result.trajectory.path(s), result.trajectory.path(s, 1) * sd[:, None]
-    _, speed, mass = importlib.import_module("planner.retime").hazard_energy(robot, result.hazards, q, qd, spec.mode)
+    _, speed, mass = importlib.import_module("planner.pfl").hazard_energy(robot, result.hazards, q, qd, spec.mode)
     np.testing.assert_allclose(after.normal_speed[[100, 300, 500]], speed, rtol=1e-12)
     np.testing.assert_allclose(after.effective_mass[[100, 300, 500]], mass, rtol=1e-12)
 

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 import planner
 import robots
 from planner import ssm
-from planner.retime import MARGIN
+from planner import MARGIN
 from vsensor_cli import main as cli
 
 Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
@@ -425,11 +425,11 @@ def test_offline_retime_never_exceeds_allowed_speed(robot, waypoints, distance, 
         assert ratio[i] <= 1.0 + 1e-6, f"site {site}: {ratio[i]:.8f} x v_allow at t = {t[i]:.4f} s"
         worst = max(worst, ratio[i])
     assert worst > 0.999  # the distance bound is active somewhere (the check can fail)
-    rep = res.certificate.worst()
+    rep = max(res.certificate.zones, key=lambda r: r.speed_ratio)
     assert rep.speed_ratio == pytest.approx(worst, abs=1e-3)
     if pfl:
-        assert all(max(r.force_ratio, r.pressure_ratio) <= 1.0 for r in res.certificate.reports)
-        assert max(r.force_ratio for r in res.certificate.reports) > 0.99  # a contact at the PFL limit
+        assert all(max(r.force_ratio, r.pressure_ratio) <= 1.0 for r in res.certificate.zones)
+        assert max(r.force_ratio for r in res.certificate.zones) > 0.99  # a contact at the PFL limit
 
 
 def test_distance_buys_speed(robot, waypoints):
@@ -451,8 +451,8 @@ def test_box_zone_and_own_regions(robot, waypoints):
     box = ssm.BoxZone([-0.6, -1.6, 0.0], [0.0, -1.2, 1.0], body_region=["hand", "upper_arm"], name="bench")
     res = ssm.retime(robot, waypoints, SPEC, [box, operator(1.5)], gridpoints=GRID)
     assert res.certificate.passed
-    assert {r.zone for r in res.certificate.reports} == {"bench", "operator"}
-    assert all(r.speed_ratio <= 1 + 1e-9 for r in res.certificate.reports)
+    assert {r.zone for r in res.certificate.zones} == {"bench", "operator"}
+    assert all(r.speed_ratio <= 1 + 1e-9 for r in res.certificate.zones)
 
 
 def test_certify_never_takes_a_non_finite_state_as_safe(robot, waypoints, monkeypatch):

@@ -70,17 +70,19 @@ force and pressure within the ISO/TS 15066 limits in both contact models. Online
 
 Package layout: :mod:`.separation` (the model, its sourced defaults and closed forms), :mod:`.zones` (human
 zones), :mod:`.approach` (site kinematics and the two contact models along the approach, :func:`closing_state`),
-:mod:`.override` (online :func:`speed_override`), :mod:`.offline` (:func:`retime`, :func:`certify`).
+:mod:`.override` (online :func:`speed_override`), :mod:`.replay` (a trajectory played through it), :mod:`.offline` (:class:`ZoneConstraint`, the zones as a constraint
+of the retime engine, and :func:`retime`, :func:`certify`).
 """
 
 from .approach import closing_state
-from .offline import SPEED_TOLERANCE, SSMCertificate, SSMRetimeResult, ZoneReport, certify, retime
+from .offline import SPEED_TOLERANCE, ZoneConstraint, ZoneReport, certify, retime
 from .override import speed_override
+from .replay import Replay, replay
 from .separation import (DECELERATION, DEFAULT_SEPARATION, HUMAN_SPEED, INTRUSION_DISTANCE, REACTION_TIME,
                          ROBOT_UNCERTAINTY, SENSOR_UNCERTAINTY, SeparationModel, StoppingData, allowed_speed,
                          contact_speed, intrusion_distance, protective_distance)
 from .zones import BoxZone, CapsuleZone, PointZone
 
-__all__ = ["BoxZone", "CapsuleZone", "DEFAULT_SEPARATION", "PointZone", "SSMCertificate", "SSMRetimeResult",
-           "SeparationModel", "StoppingData", "ZoneReport", "allowed_speed", "certify", "closing_state",
-           "contact_speed", "intrusion_distance", "protective_distance", "retime", "speed_override"]
+__all__ = ["BoxZone", "CapsuleZone", "DECELERATION", "DEFAULT_SEPARATION", "HUMAN_SPEED", "INTRUSION_DISTANCE",
+           "REACTION_TIME", "ROBOT_UNCERTAINTY", "SENSOR_UNCERTAINTY", "PointZone", "Replay", "SPEED_TOLERANCE", "SeparationModel", "StoppingData", "ZoneConstraint", "ZoneReport", "allowed_speed", "certify", "closing_state",
+           "contact_speed", "intrusion_distance", "protective_distance", "replay", "retime", "speed_override"]

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 
-def _nonneg(name, value, *, positive=False, allow_inf=False) -> float:
+def nonnegative(name, value, *, positive=False, allow_inf=False) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -19,7 +19,7 @@ def _nonneg(name, value, *, positive=False, allow_inf=False) -> float:
     return v
 
 
-def _finite_array(name, value, shape=None) -> np.ndarray:
+def finite_array(name, value, shape=None) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

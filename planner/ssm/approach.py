@@ -10,18 +10,18 @@ import numpy as np
 
 import robots
 
-from ..retime import MARGIN
+from ..constraints import MARGIN
 from ..spec import SafetySpec, resolve
-from ._validate import _finite_array
-from .separation import SeparationModel, _allowed, _model
+from ._validate import finite_array
+from .separation import SeparationModel, allowed_speed_of, separation_model
 
-__all__ = ["closing_state"]
+__all__ = ["SitePairs", "approach_state", "closing_state", "pfl_closing_speed", "pfl_speed_of", "site_pairs", "site_states"]
 
 _TINY = 1e-9  # [m] below this a site is taken as inside the zone (no direction)
 
 
 @dataclass(frozen=True)
-class _Pairs:
+class SitePairs:
     """Per site the body-region hazards of one exposure: budgets and masses, padded to R columns."""
 
     sites: tuple
@@ -31,7 +31,8 @@ class _Pairs:
     radius: np.ndarray      # (S,) impactor radius [m]
 
 
-def _pairs(robot, spec: SafetySpec, body_region=None) -> _Pairs:
+def site_pairs(robot, spec: SafetySpec, body_region=None) -> SitePairs:
+    """The hazards of ``spec`` per site, with ``body_region`` (a zone's) in place of the spec's if given."""
     if not isinstance(spec, SafetySpec):
         raise ValueError(f"spec must be a planner.SafetySpec, got {type(spec).__name__}")
     sp = spec if body_region is None else replace(spec, body_region=body_region)
@@ -46,26 +47,26 @@ def _pairs(robot, spec: SafetySpec, body_region=None) -> _Pairs:
             E[i, r] = (1.0 - MARGIN) * h.energy_budget
             inv_mh[i, r] = 1.0 / h.human_mass
     radius = np.array([float(getattr(robot.site(s).impactor, "radius", 0.0)) for s in sites])
-    return _Pairs(sites, tuple(tuple(p) for p in per), E, inv_mh, radius)
+    return SitePairs(sites, tuple(tuple(p) for p in per), E, inv_mh, radius)
 
 
-def _pfl_speed(pairs: _Pairs, inv_mass):
+def pfl_speed_of(pairs: SitePairs, inv_mass):
     """v_PFL [m/s] from the robot's inverse effective mass ``inv_mass`` (..., S): min over regions."""
     # 2 E*/mu = 2 E* (1/m + 1/M_h), smallest over the regions a site may hit
     val = 2.0 * pairs.energy * (inv_mass[..., None] + pairs.inv_human_mass)
     return np.sqrt(np.min(np.where(np.isfinite(pairs.energy), val, np.inf), axis=-1))
 
 
-def _site_states(robot, q, dq, sites):
+def site_states(robot, q, dq, sites, states=None):
     """Positions (N,S,3), velocities J dq (N,S,3), J M^-1 J^T (N,S,3,3) and world link axes (N,S,3) of
     sites at configurations q (:func:`robots.site_jacobians`: one pinocchio pass per configuration)."""
-    x, world_axis, J, Minv = robots.site_jacobians(robot, q, sites)
+    x, world_axis, J, Minv = robots.site_jacobians(robot, q, sites, states=states)
     vel = (J @ dq[:, None, :, None])[..., 0]
     A = (J @ Minv[:, None]) @ np.swapaxes(J, -1, -2)
     return x, vel, 0.5 * (A + np.swapaxes(A, -1, -2)), world_axis
 
 
-def _approach(pos, vel, A, axis, nearest, radius):
+def approach_state(pos, vel, A, axis, nearest, radius):
     """Separation and the two contact models' quantities for each site and the person's nearest point.
 
     ``nearest`` (..., 3) is the person's nearest point to each site ``pos`` (..., 3); ``axis`` (..., 3) the
@@ -111,12 +112,12 @@ def _approach(pos, vel, A, axis, nearest, radius):
             "inv_u": np.maximum(inv_u, 0.0), "normal": normal}
 
 
-def _pfl_closing(pairs: _Pairs, ap: dict):
+def pfl_closing_speed(pairs: SitePairs, ap: dict):
     """The PFL-safe speed as a closing speed (..., S): the smaller of the point model (``n . v`` at most
     v_PFL(m along n)) and the link model (``u . v`` at most v_PFL(m along u), i.e. ``n . v`` at most
     v_PFL(u) (n . v)/(u . v)). Pairs that do not close in keep the point model's value."""
-    vp_n = _pfl_speed(pairs, ap["inv_n"])
-    vp_u = _pfl_speed(pairs, ap["inv_u"])
+    vp_n = pfl_speed_of(pairs, ap["inv_n"])
+    vp_u = pfl_speed_of(pairs, ap["inv_u"])
     normal, closing = ap["normal"], ap["closing"]
     valid = (normal > 0) & (closing > 0)
     c_u = np.where(valid, vp_u * closing / np.where(valid, normal, 1.0), np.inf)
@@ -146,13 +147,13 @@ def closing_state(robot, q, dq, zone, spec: SafetySpec, separation: SeparationMo
         [1/kg], ``normal_speed`` and ``inverse_mass_normal`` along the link collision normal, and
         ``sites`` (tuple).
     """
-    m = _model(separation)
-    q = _finite_array("q", q, (None, robot.nq))
-    dq = _finite_array("dq", dq, (None, robot.nq))
-    pairs = _pairs(robot, spec, zone.body_region)
-    pos, vel, A, axis = _site_states(robot, q, dq, pairs.sites)
-    ap = _approach(pos, vel, A, axis, zone.nearest(pos), pairs.radius)
-    vp = _pfl_closing(pairs, ap)
+    m = separation_model(separation)
+    q = finite_array("q", q, (None, robot.nq))
+    dq = finite_array("dq", dq, (None, robot.nq))
+    pairs = site_pairs(robot, spec, zone.body_region)
+    pos, vel, A, axis = site_states(robot, q, dq, pairs.sites)
+    ap = approach_state(pos, vel, A, axis, zone.nearest(pos), pairs.radius)
+    vp = pfl_closing_speed(pairs, ap)
     return {"sites": pairs.sites, "distance": ap["distance"], "closing_speed": ap["closing"], "pfl_speed": vp,
-            "allowed_speed": _allowed(m, ap["distance"], vp), "inverse_mass": ap["inv_n"],
+            "allowed_speed": allowed_speed_of(m, ap["distance"], vp), "inverse_mass": ap["inv_n"],
             "normal_speed": ap["normal"], "inverse_mass_normal": ap["inv_u"]}

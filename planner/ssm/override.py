@@ -10,9 +10,11 @@ from functools import lru_cache
 import numpy as np
 import pinocchio as pin
 
+import robots
+
 from ..spec import SafetySpec
-from .approach import _Pairs, _approach, _pairs, _pfl_closing
-from .separation import DEFAULT_SEPARATION, SeparationModel, _allowed, _model
+from .approach import SitePairs, approach_state, site_pairs, pfl_closing_speed
+from .separation import DEFAULT_SEPARATION, SeparationModel, allowed_speed_of, separation_model
 
 __all__ = ["speed_override"]
 
@@ -21,33 +23,6 @@ _NEAR = 1e-4  # [m] closer points take the exact per-pair path (round-off of the
 _EPS3 = np.zeros((3, 3, 3))  # Levi-Civita symbol
 _EPS3[0, 1, 2] = _EPS3[1, 2, 0] = _EPS3[2, 0, 1] = 1.0
 _EPS3[0, 2, 1] = _EPS3[2, 1, 0] = _EPS3[1, 0, 2] = -1.0
-
-
-@lru_cache(maxsize=32)
-def _layout(robot, names: tuple):
-    """Per (robot, sites) constants: supporting joints, each site's slot among them, its point in the
-    parent joint frame (homogeneous, (S, 4, 1)), its link axis there ((S, 3, 1), zeros for a sphere) and
-    the joints that move it (mask (S, nv))."""
-    model = robot.model
-    frames = [model.frames[robot.frame_id(robot.site(n).frame)] for n in names]
-    parents = tuple(sorted({f.parentJoint for f in frames}))
-    slot = {j: i for i, j in enumerate(parents)}
-    par = np.array([slot[f.parentJoint] for f in frames], dtype=int)
-    local = np.array([np.r_[f.placement.translation, 1.0] for f in frames])[:, :, None]
-    axis = np.zeros((len(frames), 3, 1))  # unit link axis in the parent joint frame (0 for a sphere site)
-    for i, (n, f) in enumerate(zip(names, frames)):
-        a = robot.site(n).axis
-        if a is not None:
-            a = f.placement.rotation @ np.asarray(a, float)
-            axis[i, :, 0] = a / np.linalg.norm(a)
-    mask = np.zeros((len(frames), model.nv))
-    for i, f in enumerate(frames):
-        for j in model.supports[f.parentJoint][1:]:
-            joint = model.joints[j]
-            mask[i, joint.idx_v:joint.idx_v + joint.nv] = 1.0
-    for arr in (par, local, axis, mask):
-        arr.flags.writeable = False
-    return parents, par, local, axis, mask
 
 
 def _lift():
@@ -88,7 +63,7 @@ class _OverridePlan:
     Scratch buffers make a call not thread-safe per (robot, spec); ``robot.data`` (pinocchio) is shared anyway.
     """
 
-    pairs: _Pairs
+    pairs: SitePairs
     parents: tuple          # supporting joints of the sites
     regions: int            # R, body regions per site (padded by repeating the first)
     positive_pfl: bool      # every e_r > 0 (free body parts: v_PFL > 0 in every direction)
@@ -111,9 +86,12 @@ class _OverridePlan:
 
 
 def _plan(robot, spec) -> _OverridePlan:
-    pairs = _pairs(robot, spec)
-    parents, par, local, axis, mask = _layout(robot, pairs.sites)
+    pairs = site_pairs(robot, spec)
+    layout = robots.site_layout(robot, pairs.sites)  # parent joints, local points and axes, moving dofs (cached)
+    parents, par, mask = layout.joints, layout.slot, layout.mask
     S, nv = len(pairs.sites), robot.model.nv
+    local = np.concatenate([layout.point, np.ones((S, 1))], axis=1)[:, :, None]  # (S, 4, 1) homogeneous
+    axis = layout.axis[:, :, None]  # (S, 3, 1), zeros for a sphere site
     pa = np.concatenate([local, np.concatenate([axis, np.zeros((S, 1, 1))], axis=1)], axis=2)  # (S, 4, 2)
     pa_cat = np.ascontiguousarray(pa.transpose(1, 0, 2).reshape(4, 2 * S))
     s_, c_, r_ = np.meshgrid(np.arange(S), np.arange(2), np.arange(4), indexing="ij")
@@ -261,7 +239,7 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
     float
         k in [0, 1]; 0 (stop) also if the model cannot judge the state (a non-finite intermediate).
     """
-    m = DEFAULT_SEPARATION if separation is None else _model(separation)
+    m = DEFAULT_SEPARATION if separation is None else separation_model(separation)
     if not isinstance(spec, SafetySpec):
         raise ValueError(f"spec must be a planner.SafetySpec, got {type(spec).__name__}")
     plan = _get_plan(robot, spec)
@@ -308,11 +286,11 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
         A = (J @ Minv.take(plan.sym)) @ J.transpose(0, 2, 1)
         v = J @ qd
         shape = (n_s, h.shape[0], 3)
-        ap = _approach(np.broadcast_to(x[:, None], shape), np.broadcast_to(v[:, None], shape),
+        ap = approach_state(np.broadcast_to(x[:, None], shape), np.broadcast_to(v[:, None], shape),
                        np.broadcast_to(A[:, None], shape + (3,)), np.broadcast_to(a[:, None], shape),
                        np.broadcast_to(h[None], shape), plan.pairs.radius[:, None])
         dist, closing = ap["distance"] + plan.pairs.radius[:, None], ap["closing"]  # radius taken off below
-        vp = _pfl_closing(plan.pairs, {key: val.T for key, val in ap.items()}).T if pfl else 0.0  # sites last
+        vp = pfl_closing_speed(plan.pairs, {key: val.T for key, val in ap.items()}).T if pfl else 0.0  # sites last
     else:
         dist = np.sqrt(d2, out=work[0])
         closing = np.divide(dv, dist, out=work[1])                       # n . v
@@ -353,7 +331,7 @@ def speed_override(robot, q, qd, human_points, spec: SafetySpec, separation: Sep
         np.subtract(va, b, out=va)
         np.maximum(vp, va, out=va)
     else:
-        va = _allowed(m, np.maximum(dist - plan.pairs.radius[:, None], 0.0), np.broadcast_to(vp, dist.shape))
+        va = allowed_speed_of(m, np.maximum(dist - plan.pairs.radius[:, None], 0.0), np.broadcast_to(vp, dist.shape))
     if not (pfl and plan.positive_pfl):  # v_allow may be 0 (no PFL, or a clamped contact): no 0/0
         va = np.maximum(va, 1e-300)
     worst = np.divide(closing, va, out=va).max()                    # largest closing speed / v_allow

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import _finite_array, _nonneg
+from ._validate import finite_array, nonnegative
 
 __all__ = ["DECELERATION", "DEFAULT_SEPARATION", "HUMAN_SPEED", "INTRUSION_DISTANCE", "REACTION_TIME",
            "ROBOT_UNCERTAINTY", "SENSOR_UNCERTAINTY", "SeparationModel", "StoppingData", "allowed_speed",
@@ -60,7 +60,7 @@ def intrusion_distance(detection_height: float = 0.0) -> float:
     float
         C [m].
     """
-    h = _nonneg("detection_height", detection_height)
+    h = nonnegative("detection_height", detection_height)
     if h > 1.0:
         raise ValueError(f"detection_height must be <= 1 m (ISO 13855 clause 6.3), got {detection_height!r}")
     return max(1.2 - 0.4 * h, 0.85)
@@ -90,9 +90,9 @@ class StoppingData:
     distance: np.ndarray
 
     def __post_init__(self):
-        v = _finite_array("StoppingData speed", self.speed, (None,))
-        t = _finite_array("StoppingData time", self.time, (None,))
-        s = _finite_array("StoppingData distance", self.distance, (None,))
+        v = finite_array("StoppingData speed", self.speed, (None,))
+        t = finite_array("StoppingData time", self.time, (None,))
+        s = finite_array("StoppingData distance", self.distance, (None,))
         if not (v.size == t.size == s.size) or v.size < 1:
             raise ValueError(f"StoppingData needs as many times ({t.size}) and distances ({s.size}) as speeds "
                              f"({v.size}), at least one")
@@ -149,8 +149,8 @@ class SeparationModel:
 
     def __post_init__(self):
         for name in ("human_speed", "reaction_time", "intrusion_distance", "sensor_uncertainty", "robot_uncertainty"):
-            object.__setattr__(self, name, _nonneg(name, getattr(self, name)))
-        object.__setattr__(self, "deceleration", _nonneg("deceleration", self.deceleration, positive=True))
+            object.__setattr__(self, name, nonnegative(name, getattr(self, name)))
+        object.__setattr__(self, "deceleration", nonnegative("deceleration", self.deceleration, positive=True))
         if self.stopping is not None and not isinstance(self.stopping, StoppingData):
             raise ValueError(f"stopping must be a StoppingData, got {type(self.stopping).__name__}")
 
@@ -191,7 +191,8 @@ class SeparationModel:
 DEFAULT_SEPARATION = SeparationModel()
 
 
-def _model(separation):
+def separation_model(separation) -> "SeparationModel":
+    """``separation``, or :data:`DEFAULT_SEPARATION` for None; anything else is refused."""
     if separation is None:
         return DEFAULT_SEPARATION
     if not isinstance(separation, SeparationModel):
@@ -247,7 +248,7 @@ def protective_distance(speed, pfl_speed=0.0, separation: SeparationModel | None
     float or ndarray
         S_p [m].
     """
-    m = _model(separation)
+    m = separation_model(separation)
     v, vp = np.broadcast_arrays(_speeds("speed", speed), _speeds("pfl_speed", pfl_speed))
     if m.stopping is not None:
         over = (v > m.stopping.max_speed) & (v > vp)
@@ -281,19 +282,19 @@ def allowed_speed(distance, pfl_speed=0.0, separation: SeparationModel | None = 
     float or ndarray
         v_allow [m/s], >= ``pfl_speed``.
     """
-    m = _model(separation)
+    m = separation_model(separation)
     d = np.asarray(distance, dtype=float)
     if np.any(np.isnan(d)):
         raise ValueError(f"distance must not be NaN, got {distance!r}")
     if np.any(d < 0):
         raise ValueError(f"distance must be >= 0 [m], got {float(d[d < 0].flat[0])!r}")
     vp = _speeds("pfl_speed", pfl_speed)
-    out = _allowed(m, d, vp)
+    out = allowed_speed_of(m, d, vp)
     return float(out) if out.ndim == 0 else out
 
 
-def _allowed(m: SeparationModel, d, vp):
-    """``allowed_speed`` without input checks (arrays, broadcast)."""
+def allowed_speed_of(m: SeparationModel, d, vp):
+    """:func:`allowed_speed` for a checked model ``m``, without input checks (arrays, broadcast) [m/s]."""
     gap = np.maximum(d - m.margin, 0.0)
     vh, tr = m.human_speed, m.reaction_time
     if m.stopping is None:
@@ -339,7 +340,7 @@ def contact_speed(speed, distance, separation: SeparationModel | None = None):
     float or ndarray
         Contact speed [m/s], in [0, speed].
     """
-    m = _model(separation)
+    m = separation_model(separation)
     v = _speeds("speed", speed)
     d = np.asarray(distance, float)
     if np.any(np.isnan(d)) or np.any(d < 0):

@@ -8,7 +8,7 @@ import numpy as np
 
 import vsensor as vs
 
-from ._validate import _finite_array, _nonneg
+from ._validate import finite_array, nonnegative
 
 __all__ = ["BoxZone", "CapsuleZone", "PointZone", "ZONES"]
 
@@ -41,7 +41,7 @@ class PointZone:
     name: str = "point"
 
     def __post_init__(self):
-        p = _finite_array(f"zone {self.name!r} position", self.position, (3,))
+        p = finite_array(f"zone {self.name!r} position", self.position, (3,))
         p.flags.writeable = False
         object.__setattr__(self, "position", p)
         object.__setattr__(self, "body_region", _region_value(self.body_region))
@@ -70,8 +70,8 @@ class BoxZone:
     name: str = "box"
 
     def __post_init__(self):
-        lo = _finite_array(f"zone {self.name!r} lower", self.lower, (3,))
-        hi = _finite_array(f"zone {self.name!r} upper", self.upper, (3,))
+        lo = finite_array(f"zone {self.name!r} lower", self.lower, (3,))
+        hi = finite_array(f"zone {self.name!r} upper", self.upper, (3,))
         if np.any(lo > hi):
             raise ValueError(f"zone {self.name!r}: lower {lo.tolist()} must be <= upper {hi.tolist()} in every axis")
         for k, arr in (("lower", lo), ("upper", hi)):
@@ -106,12 +106,12 @@ class CapsuleZone:
     name: str = "capsule"
 
     def __post_init__(self):
-        a = _finite_array(f"zone {self.name!r} start", self.start, (3,))
-        b = _finite_array(f"zone {self.name!r} end", self.end, (3,))
+        a = finite_array(f"zone {self.name!r} start", self.start, (3,))
+        b = finite_array(f"zone {self.name!r} end", self.end, (3,))
         for k, arr in (("start", a), ("end", b)):
             arr.flags.writeable = False
             object.__setattr__(self, k, arr)
-        object.__setattr__(self, "radius", _nonneg(f"zone {self.name!r} radius", self.radius))
+        object.__setattr__(self, "radius", nonnegative(f"zone {self.name!r} radius", self.radius))
         object.__setattr__(self, "body_region", _region_value(self.body_region))
 
     def nearest(self, points):
@@ -130,7 +130,8 @@ class CapsuleZone:
 ZONES = (PointZone, BoxZone, CapsuleZone)
 
 
-def _zones(zones):
+def as_zones(zones):
+    """``(zones, names)``: a zone or sequence of zones checked, with unique names (``name#i`` if repeated)."""
     if isinstance(zones, ZONES):
         zones = (zones,)
     zones = tuple(zones)

@@ -1,0 +1,364 @@
+"""The retime engine: the fastest timing of a path under a list of safety constraints, certified.
+
+1. Each constraint gives its upper bound on ``sdot^2`` at the TOPP-RA grid points (see
+   :mod:`planner.constraints`); TOPP-RA (:mod:`planner.toppra_backend`) times the path under the joint limits
+   and the smallest of those bounds.
+2. The timed trajectory is sampled densely (:func:`planner.sample_times`: every controller tick and at least
+   ``samples_per_interval`` per grid interval) and every constraint checks every sample exactly.
+3. Where a sample fails, the bound is lowered on that grid interval by the factor the constraint gives, and
+   TOPP-RA runs again, until the dense check passes or ``max_iterations`` runs are spent.
+
+Power and force limiting (:class:`planner.PFLConstraint`), speed and separation monitoring
+(:class:`planner.ssm.ZoneConstraint`) and any other :class:`planner.SafetyConstraint` combine in one retime.
+A failure raises :class:`CertificationError`, which carries the last result (trajectory, certificate, bound)
+and says where and why.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Callable
+
+import numpy as np
+
+import robots
+
+from .certificate import Certificate, certificate_settings
+from .constraints import MARGIN, Points, interval_factor
+from .joint_limits import check_position_limits
+from .pfl import PFLConstraint
+from .sampling import MAX_SAMPLES, sample_times, too_many_samples
+from .spec import SafetySpec
+from .toppra_backend import (SdotBound, check_gridpoints, finite_bound, joint_limit_constraints, solve_sdot)
+from .trajectory import Trajectory, as_path
+
+__all__ = ["CERTIFIED", "CertificationError", "RetimeResult", "STATUS", "TOPPRA_INTERPOLATION", "certify",
+           "check_points", "constraints_of", "dense_check", "retime"]
+
+#: How a TOPP-RA trajectory's samples are to be interpolated (recorded in its certificate).
+TOPPRA_INTERPOLATION = ("the geometric path q(s) (toppra spline) at s(t) with constant sddot per TOPP-RA grid "
+                        "interval (toppra ParametrizeConstAccel): planner.Trajectory")
+
+#: Status codes of a :class:`RetimeResult`, as scipy's ``solve_ivp`` reports them.
+CERTIFIED = 0
+STATUS = {CERTIFIED: "certified",
+          1: "max_iterations TOPP-RA runs did not reach a certified timing",
+          2: "no timing along the path meets the safety bound together with the joint limits",
+          3: "a sample fails a check that slowing down does not fix",
+          4: "the robot would have to stand still on the path"}
+
+
+@dataclass(frozen=True, eq=False)
+class RetimeResult:
+    """Output of :func:`retime` (and of the speed-and-separation retime).
+
+    Attributes
+    ----------
+    trajectory : Trajectory or None
+        The certified trajectory (``trajectory(t)``, ``.velocity(t)``, ``.acceleration(t)``, ``.sample(rate)``);
+        on failure the last one timed (None if none could be).
+    certificate : Certificate or None
+        Its dense exact check (on failure the last one, which did not pass).
+    duration : float
+        Duration of ``trajectory`` [s] (``nan`` without one).
+    iterations : int
+        TOPP-RA runs with the safety bound (1 + tightenings).
+    x_upper : ndarray (gridpoints,)
+        The final safety bound on ``sdot^2`` at the grid points.
+    constraints : tuple of SafetyConstraint
+        What was checked, e.g. to :func:`certify` another trajectory against the same requirements.
+    success : bool
+        The trajectory is certified.
+    status : int
+        0 certified; otherwise why not (:data:`STATUS`).
+    message : str
+        What happened, in words: on failure where (gamma, t, site, body region or zone, constraint) and why.
+    """
+
+    trajectory: Trajectory | None
+    certificate: Certificate | None
+    duration: float
+    iterations: int
+    x_upper: np.ndarray
+    constraints: tuple = ()
+    success: bool = True
+    status: int = CERTIFIED
+    message: str = STATUS[CERTIFIED]
+    kinematic: Callable = field(default=None, repr=False)
+
+    @cached_property
+    def kinematic_trajectory(self) -> Trajectory:
+        """The time-optimal trajectory with the joint limits only, same path and grid ("before" retiming).
+
+        Computed when first asked for (one more TOPP-RA run), then kept."""
+        return self.kinematic()
+
+    @property
+    def kinematic_duration(self) -> float:
+        """Duration of :attr:`kinematic_trajectory` [s]."""
+        return self.kinematic_trajectory.duration
+
+    @property
+    def cycle_time_loss(self) -> float:
+        """``duration / kinematic_duration - 1``."""
+        return self.duration / self.kinematic_duration - 1.0
+
+    @property
+    def hazards(self) -> tuple:
+        """The (site, body region) hazards of the power-and-force-limiting constraints (:class:`planner.spec.Hazard`)."""
+        return tuple(h for c in self.constraints if c.kind == "pfl" for h in c.hazards)
+
+
+class CertificationError(ValueError):
+    """No certified timing was found; ``.result`` is the :class:`RetimeResult` with the evidence."""
+
+    def __init__(self, result: RetimeResult):
+        super().__init__(result.message)
+        self.result = result
+
+
+def constraints_of(robot, safety) -> tuple:
+    """The safety constraints of ``safety``: a :class:`SafetySpec` (power and force limiting of its hazards), a
+    constraint (:class:`planner.SafetyConstraint`), or a sequence of either; all for ``robot``."""
+    items = list(safety) if isinstance(safety, (list, tuple)) else [safety]
+    if not items:
+        raise ValueError("no safety constraint given: pass a planner.SafetySpec or constraints")
+    out = []
+    for c in items:
+        if isinstance(c, SafetySpec):
+            c = PFLConstraint(robot, c)
+        elif not (hasattr(c, "grid_bound") and hasattr(c, "check")):
+            raise ValueError(f"expected a planner.SafetySpec or a safety constraint, got {type(c).__name__}")
+        if c.robot is not robot:
+            raise ValueError(f"a {c.kind} constraint was built for another robot object ({c.robot.name!r}) than the "
+                             f"one it is used with ({robot.name!r}): build it with the same robot")
+        out.append(c)
+    return tuple(out)
+
+
+def _joints(constraints):
+    return tuple(sorted({j for c in constraints for j in c.joints}))
+
+
+def check_points(robot, constraints, t, q, qd, gamma, *, states=None, **sampling):
+    """Every constraint's exact check at given timed samples: the core of every certificate.
+
+    Parameters
+    ----------
+    robot : robots.Robot
+    constraints : sequence of SafetyConstraint
+    t : ndarray (n,)
+        Sample times [s].
+    q, qd : ndarray (n, nq)
+        Joint positions [rad] and velocities [rad/s] at ``t``.
+    gamma : ndarray (n,)
+        Normalised path position (or time fraction) of each sample, reported for the worst ones.
+    states : robots.JointStates, optional
+        The pinocchio pass at ``q`` if the caller has it (else computed here, once for every constraint).
+    **sampling
+        How the samples were taken, recorded in the settings (:func:`planner.certificate_settings`).
+
+    Returns
+    -------
+    certificate : Certificate
+    factor : ndarray (n,)
+        Per sample, the factor by which ``sdot^2`` must shrink for it to pass (0 where it passes).
+    """
+    if states is None:
+        states = robots.joint_states(robot, q, _joints(constraints))
+    points = Points(q, qd, gamma, t, states)
+    checks = [c.check(points) for c in constraints]
+    factor = np.max([c.factor for c in checks], axis=0)
+    cert = Certificate(passed=all(c.passed for c in checks), entries=sum((c.entries for c in checks), ()),
+                       samples=int(t.size), settings=certificate_settings(robot, constraints, **sampling))
+    return cert, factor
+
+
+def dense_check(robot, trajectory: Trajectory, constraints, samples_per_interval: int = 10, rate: float = 1000.0,
+                max_samples: int = MAX_SAMPLES, grid_states=None):
+    """The dense exact check of :func:`certify`, with what the engine needs to tighten its bound.
+
+    Parameters
+    ----------
+    robot, trajectory, samples_per_interval, rate, max_samples
+        As in :func:`certify`.
+    constraints : sequence of SafetyConstraint
+        (:func:`constraints_of`).
+    grid_states : robots.JointStates, optional
+        The pinocchio pass at the trajectory's grid points, reused for the samples on them.
+
+    Returns
+    -------
+    certificate : Certificate
+    factor : ndarray (N,)
+        Per grid interval, the largest factor by which ``sdot^2`` must shrink for its samples to pass (0
+        where they pass).
+    """
+    t = sample_times(trajectory, samples_per_interval, rate, max_samples=max_samples)
+    at_grid = np.searchsorted(t, trajectory.times)  # sample_times holds every grid time exactly
+    states = None
+    if grid_states is not None:  # the grid points' pinocchio pass is reused: only the other samples need one
+        rest = np.ones(t.size, dtype=bool)
+        rest[at_grid] = False
+        t = np.r_[t[at_grid], t[rest]]  # grid points first (every check is independent of the order)
+        at_grid = np.arange(at_grid.size)
+    s, sd, _ = trajectory.path_state(t)
+    s[at_grid] = trajectory.gridpoints
+    s0, s1 = trajectory.gridpoints[0], trajectory.gridpoints[-1]
+    gamma = (s - s0) / (s1 - s0)
+    q = trajectory.path(s)
+    check_position_limits(robot, q, gamma)
+    qd = trajectory.path(s, 1) * sd[:, None]
+    if grid_states is not None:
+        rest_states = robots.joint_states(robot, q[at_grid.size:], _joints(constraints))
+        states = robots.JointStates.concatenate([grid_states, rest_states])
+    cert, factor = check_points(robot, constraints, t, q, qd, gamma, states=states,
+                                samples_per_interval=samples_per_interval, rate_hz=rate,
+                                interpolation=TOPPRA_INTERPOLATION)
+    interval = np.clip(np.searchsorted(trajectory.gridpoints, s, side="right") - 1, 0, trajectory.times.size - 2)
+    return cert, interval_factor(factor, interval, trajectory.times.size - 1)
+
+
+def certify(robot, trajectory: Trajectory, safety, *, samples_per_interval: int = 10, rate: float = 1000.0,
+            max_samples: int = MAX_SAMPLES) -> Certificate:
+    """Exact dense check of a TOPP-RA timed trajectory against safety constraints.
+
+    Parameters
+    ----------
+    robot : robots.Robot
+    trajectory : Trajectory
+    safety : SafetySpec, SafetyConstraint or sequence of them
+        E.g. ``result.constraints`` of a retime.
+    samples_per_interval, rate : int, float
+        At least this many samples per grid interval, and every ``1/rate`` s (:func:`planner.sample_times`).
+    max_samples : int
+        More samples raise ``ValueError`` (before anything large is allocated).
+
+    Returns
+    -------
+    Certificate
+    """
+    _check_sampling(samples_per_interval, rate)
+    return dense_check(robot, trajectory, constraints_of(robot, safety), samples_per_interval, rate, max_samples)[0]
+
+
+def _check_sampling(samples_per_interval, rate):
+    if not (isinstance(samples_per_interval, (int, np.integer)) and samples_per_interval >= 1):
+        raise ValueError(f"samples_per_interval must be an integer >= 1, got {samples_per_interval!r}")
+    if not (rate > 0 and math.isfinite(rate)):
+        raise ValueError(f"rate must be a positive number of Hz, got {rate!r}")
+
+
+def retime(robot, waypoints, safety, *, times=None, gridpoints: int = 1000, velocity_limit=None,
+           acceleration_limit=None, torque_limit=None, samples_per_interval: int = 10, rate: float = 1000.0,
+           max_iterations: int = 20, max_samples: int = MAX_SAMPLES) -> RetimeResult:
+    """The fastest trajectory along the path that every safety constraint certifies.
+
+    Parameters
+    ----------
+    robot : robots.Robot
+    waypoints : array_like (M, dof), toppra path, or callable q(s)
+        The geometric path (see :func:`planner.as_path`).
+    safety : SafetySpec, SafetyConstraint or sequence of them
+        A spec: every hypothetical collision of its sites with its body regions within the ISO/TS 15066
+        limits (:class:`planner.PFLConstraint`). Constraints combine, e.g.
+        ``[spec, planner.ssm.ZoneConstraint(robot, spec, zones)]``.
+    times : array_like (M,), optional
+        Waypoint time stamps [s] (parametrise the spline only; the timing is recomputed).
+    gridpoints : int
+        Number of TOPP-RA grid points (>= 3).
+    velocity_limit, acceleration_limit : float or array_like (dof,), optional
+        Joint limits [rad/s], [rad/s^2]; default the robot's own.
+    torque_limit : float or array_like (dof,), optional
+        Joint torque limits [N m] (pinocchio inverse dynamics); default none.
+    samples_per_interval, rate : int, float
+        Dense re-check: at least this many samples per grid interval, and at ``rate`` [Hz].
+    max_iterations : int
+        TOPP-RA runs with the safety bound before giving up (>= 1).
+    max_samples : int
+        Most dense samples the certificate may evaluate (:data:`planner.MAX_SAMPLES`); beyond it a clear
+        ``ValueError`` instead of an hour-long check or an exhausted memory.
+
+    Returns
+    -------
+    RetimeResult
+        Certified (``success`` True). ``kinematic_duration`` (the joint-limits-only optimum) is computed
+        when first read.
+
+    Raises
+    ------
+    CertificationError
+        (a ``ValueError``) when no certified timing is found; its ``result`` holds the last trajectory,
+        certificate and bound, with ``status`` and ``message``.
+    ValueError
+        On bad input, or a path that cannot be timed within the joint limits alone.
+    """
+    check_gridpoints(gridpoints)
+    if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1:
+        raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
+    _check_sampling(samples_per_interval, rate)
+    if (gridpoints - 1) * samples_per_interval + 1 > max_samples:
+        raise too_many_samples((gridpoints - 1) * samples_per_interval + 1,
+                               f"{gridpoints - 1} grid intervals x {samples_per_interval}", max_samples)
+    path = as_path(waypoints, robot.nq, times)
+    constraints = constraints_of(robot, safety)
+    s0, s1 = path.path_interval
+    grid = np.linspace(s0, s1, gridpoints)
+    gamma = (grid - s0) / (s1 - s0)
+    q, dq = path(grid), path(grid, 1)
+    check_position_limits(robot, q, gamma)
+    kinematic = joint_limit_constraints(robot, velocity_limit, acceleration_limit, torque_limit)
+
+    def kinematic_only():
+        sd = solve_sdot(kinematic, path, grid)
+        if sd is None:
+            raise ValueError("the path cannot be timed even with the joint limits alone (velocity, acceleration"
+                             + (", torque" if torque_limit is not None else "") + "): toppra found no solution")
+        return Trajectory.from_sdot(path, grid, sd)
+
+    grid_states = robots.joint_states(robot, q, _joints(constraints))
+    points = Points(q, dq, gamma, None, grid_states)
+    bounds = [c.grid_bound(points) for c in constraints]
+    per = np.array([b.x_upper for b in bounds])
+    which = np.argmin(per, axis=0)
+    x_upper = finite_bound(robot, velocity_limit, dq, np.min(per, axis=0))  # finite where nothing limits
+
+    def where(i):
+        return f"at gamma = {gamma[i]:.3f}, where {bounds[which[i]].describe(i)},"
+
+    def result(trajectory, cert, iteration, status, message):
+        return RetimeResult(trajectory, cert, trajectory.duration if trajectory is not None else math.nan, iteration,
+                            x_upper.copy(), constraints, status == CERTIFIED, status, message, kinematic_only)
+
+    trajectory = cert = None
+    for iteration in range(1, max_iterations + 1):
+        sd = solve_sdot(kinematic + [SdotBound(x_upper)], path, grid)
+        if sd is None:
+            kinematic_only()  # raises if the joint limits alone cannot time the path
+            i = int(np.argmin(x_upper[1:-1])) + 1
+            raise CertificationError(result(trajectory, cert, iteration, 2, (
+                f"cannot certify: {where(i)} allows sdot^2 <= {x_upper[i]:.3g} only, and no motion along the path "
+                f"meets that together with the joint limits")))
+        stuck = (sd[:-1] + sd[1:]) <= 0
+        if stuck.any():
+            i = int(np.argmax(stuck))
+            i = i if x_upper[i] <= x_upper[i + 1] else i + 1
+            raise CertificationError(result(trajectory, cert, iteration, 4, (
+                f"cannot certify: the robot must stand still {where(i)} since any motion there exceeds that limit")))
+        trajectory = Trajectory.from_sdot(path, grid, sd)
+        cert, factor = dense_check(robot, trajectory, constraints, samples_per_interval, rate, max_samples, grid_states)
+        if cert.passed:
+            return result(trajectory, cert, iteration, CERTIFIED, STATUS[CERTIFIED])
+        bad = np.nonzero(factor > 0)[0]
+        if bad.size == 0:
+            failed = max((e for e in cert.entries if not e.passed), key=lambda e: e.ratio)
+            raise CertificationError(result(trajectory, cert, iteration, 3, (
+                f"cannot certify: {failed.summary()}, and slowing down does not remove it")))
+        for i in bad:
+            for j in (i, i + 1):
+                x_upper[j] = min(x_upper[j], sd[j] ** 2 / factor[i] * (1.0 - MARGIN))
+    failed = max((e for e in cert.entries if not e.passed), key=lambda e: e.ratio)
+    raise CertificationError(result(trajectory, cert, max_iterations, 1, (
+        f"cannot certify after {max_iterations} tightenings: {failed.summary()}")))
