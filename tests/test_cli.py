@@ -379,7 +379,7 @@ def test_bad_input_in_process(work, capsys):
             {"positions": [0.1] * 6, "time_from_start": {"sec": 0, "nanosec": 5}}]})), "--certificate", "OUT.json"],
          ["ros.json", "strictly increasing"]),
         (["retime", str(d / "path.csv"), "--body-region", "knee", "--out", "OUT.csv"],
-         ["unknown body region 'knee'", "forehead"]),
+         ["unknown body-region preset 'knee'", "forehead"]),
         (["peak", "--body-region", "knee", "--robot-mass", "5", "--speed", "1"], ["'knee'", "available: forehead"]),
         (["retime", str(d / "path.csv"), "--sites", "A,Z", "--out", "OUT.csv"], ["unknown site 'Z'", "'A', 'B', 'C'"]),
         (["check", str(d / "fast.csv"), "--sites", "Q", "--certificate", "OUT.json"], ["unknown site 'Q'"]),

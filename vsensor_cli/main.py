@@ -283,9 +283,9 @@ def _split(value):
 
 
 def build_spec(args, robot=None):
-    """``(SafetySpec, gridpoints)`` from ``--spec FILE`` overridden by the command-line options."""
+    """``(SafetySpec, gridpoints)`` from ``--spec FILE`` overridden by the command-line options (checked against
+    ``robot`` when given)."""
     import planner
-    import vsensor as vs
 
     values = {}
     if getattr(args, "spec", None):
@@ -317,31 +317,10 @@ def build_spec(args, robot=None):
         sites = _split(sites)
         if not isinstance(sites, list) or not sites or not all(isinstance(s, str) for s in sites):
             raise CliError(f"sites must be a list of site names, got {values['sites']!r}")
-        if robot is not None:
-            for s in sites:
-                robot.site(s)  # raises with the known sites
     region = values.get("body_region", "forehead")
     if isinstance(region, str):
         region = _split(region)
         region = region[0] if len(region) == 1 else region
-    names = []
-    if isinstance(region, dict):
-        for v in region.values():
-            names += [v] if isinstance(v, str) else list(v)
-    else:
-        names = [region] if isinstance(region, str) else list(region)
-    for n in names:
-        if n != "all":
-            try:
-                vs.regions.body_region(n)
-            except ValueError:
-                raise CliError(f"unknown body region {n!r}; available: {', '.join(vs.regions.available())}") from None
-    contact = values.get("contact", "quasi-static")
-    limits = values.get("limits")
-    for key, v in (("contact", contact), ("limits", limits)):
-        if v is not None and v not in CONTACTS:
-            raise CliError(f"{key} must be one of {', '.join(CONTACTS)}, got {v!r}")
-    mode = values.get("mode", "worst")
     hp = values.get("human_position")
     if isinstance(hp, str):
         try:
@@ -351,9 +330,12 @@ def build_spec(args, robot=None):
     grid = values.get("gridpoints", 1000)
     if isinstance(grid, bool) or not isinstance(grid, int) or grid < 3:
         raise CliError(f"gridpoints must be an integer >= 3, got {grid!r}")
+    # SafetySpec checks the contact, limit set, mode and position; resolve the sites and body regions
     spec = planner.SafetySpec(sites=tuple(sites) if sites is not None else None, body_region=region,
-                              contact=contact, limits=limits, mode=mode,
-                              human_position=tuple(hp) if hp is not None else None)
+                              contact=values.get("contact", "quasi-static"), limits=values.get("limits"),
+                              mode=values.get("mode", "worst"), human_position=tuple(hp) if hp is not None else None)
+    if robot is not None:
+        planner.resolve(spec, robot)
     return spec, grid
 
 
@@ -389,7 +371,8 @@ def _fmt_ratio(x):
 
 
 _API_WORDS = (("; pass allow_quasi_static_for_transient=True to use the quasi-static limits instead", ""),
-              ("contact='transient', limits='quasi-static'", "--contact transient --limits quasi-static"))
+              ("contact='transient', limits='quasi-static'", "--contact transient --limits quasi-static"),
+              ("use a lower rate", "use a lower --rate"), ("use a higher rate", "use a higher --rate"))
 
 
 def _cli_message(msg):
@@ -550,7 +533,6 @@ def _retime(args):
     robot = robot_from_args(args)
     spec, grid = build_spec(args, robot)
     samples = _read_path(args, robot)
-    planner.resolve(spec, robot)  # fail fast on the spec before the solver
     with progress(f"retiming {len(samples.q)} waypoints ({grid} grid points)"):
         result = planner.retime(robot, samples.q, spec, times=samples.t, gridpoints=grid)
     return robot, spec, grid, samples, result
@@ -579,7 +561,10 @@ def cmd_retime(args):
         check_writable(p)
     writer = load_report_writer() if args.report else None
     robot, spec, grid, samples, result = _retime(args)
-    (t, q, qd, qdd), scale, sampled = sampled_output(robot, spec, result.trajectory, args.rate)
+    import planner
+
+    out = planner.sample_output(robot, result.trajectory, result.constraints, args.rate, max_samples=planner.MAX_SAMPLES)
+    (t, q, qd, qdd), scale, sampled = (out.t, out.q, out.qd, out.qdd), out.time_scale, out.certificate
     if args.out:
         write_trajectory(args.out, robot.joint_names, t, q, qd, qdd)
     if cert_path:
@@ -613,37 +598,6 @@ def cmd_retime(args):
     return 0
 
 
-def sampled_output(robot, spec, traj, rate, max_rounds=12):
-    """Samples of ``traj`` at ``rate`` that also pass :func:`check_trajectory` (what ``vsensor check`` and a
-    controller interpolating the samples see). Where interpolating between samples overshoots a limit (at
-    the acceleration switches of the TOPP-RA timing) the whole trajectory is slowed uniformly by a small
-    factor, which lowers every collision speed. Returns ``((t, q, qd, qdd), scale, certificate)``."""
-    import numpy as np
-
-    from .io import Samples
-
-    import planner
-
-    scale = 1.0
-    for _ in range(max_rounds):
-        T = traj.duration * scale
-        if T * rate + 1 > planner.MAX_SAMPLES:
-            raise CliError(f"writing {T:.4g} s at {rate:g} Hz would take {T * rate + 1:.4g} samples, more than "
-                           f"{planner.MAX_SAMPLES}; use a lower --rate")
-        t = np.r_[np.arange(0.0, T, 1.0 / rate), T]
-        tau = np.minimum(t / scale, traj.duration)
-        q, qd, qdd = traj(tau), traj.velocity(tau) / scale, traj.acceleration(tau) / scale**2
-        if not all(np.all(np.isfinite(a)) for a in (t, q, qd, qdd)):
-            raise CliError("the retimed trajectory has non-finite samples; nothing written")
-        cert, _ = check_trajectory(robot, Samples("output", q, t, qd, None, qdd), spec)
-        if cert.passed:
-            return (t, q, qd, qdd), scale, cert
-        worst = max(max(h.force_ratio, h.pressure_ratio) for h in cert.hazards)
-        scale *= min(worst, 2.0) ** 1.5 * (1.0 + 1e-4)
-    raise CliError(f"the trajectory sampled at {rate:g} Hz does not pass the check of its samples even slowed by "
-                   f"{100 * (scale - 1):.2g} %; use a higher --rate")
-
-
 def cmd_report(args):
     writer = load_report_writer()
     robot, spec, grid, samples, result = _retime(args)
@@ -653,50 +607,6 @@ def cmd_report(args):
     return 0
 
 
-def check_trajectory(robot, samples, spec, rate=1000.0):
-    """Certificate of a timed trajectory given by samples (no retiming)."""
-    import numpy as np
-    from scipy.interpolate import BPoly, CubicHermiteSpline, CubicSpline
-
-    import planner
-
-    hazards = planner.resolve(spec, robot)
-    ts = samples.t
-    n_ticks = (ts[-1] - ts[0]) * rate
-    if n_ticks + ts.size > planner.MAX_SAMPLES:
-        raise CliError(f"{samples.source}: checking {ts[-1] - ts[0]:.4g} s at {rate:g} Hz would take "
-                       f"{n_ticks + ts.size:.4g} samples, more than {planner.MAX_SAMPLES}; check it in parts, or at a "
-                       f"lower --rate")
-    if samples.qd is not None and samples.qdd is not None:
-        spline = BPoly.from_derivatives(ts, np.stack([samples.q, samples.qd, samples.qdd], axis=1))
-        interp = "quintic Hermite, scipy BPoly.from_derivatives (given positions, velocities, accelerations)"
-    elif samples.qd is not None:
-        spline = CubicHermiteSpline(ts, samples.q, samples.qd)
-        interp = "scipy CubicHermiteSpline (given positions and velocities)"
-    else:
-        spline = CubicSpline(ts, samples.q)
-        interp = "scipy CubicSpline of the positions (not-a-knot)"
-    t = np.unique(np.r_[ts, np.arange(ts[0], ts[-1], 1.0 / rate), ts[-1]])
-    q, qd = spline(t), spline(t, 1)
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-        raise CliError(f"{samples.source}: the interpolated trajectory is not finite")
-    duration = float(ts[-1] - ts[0])
-    try:
-        planner.check_position_limits(robot, q, times=t)
-    except ValueError as exc:
-        raise CliError(f"{samples.source}: {str(exc).replace('the path', 'the trajectory')}") from None
-    reports, _ = planner.check_samples(robot, hazards, t, q, qd, (t - ts[0]) / duration, spec.mode, spec.human_position)
-    settings = planner.certificate_settings(hazards, spec.mode, contact=spec.contact, limits=spec.limit_set,
-                                       robot=robot.name, human_position_m=spec.human_position,
-                                       armature_kg_m2=np.asarray(robot.model.armature).tolist(),
-                                       robot_sources=robot.sources,
-                                       interpolation=interp, rate_hz=rate,
-                                       note="worst_gamma is the fraction of the duration (time), not of the path")
-    cert = planner.Certificate(passed=all(r.passed for r in reports), hazards=reports,
-                               samples=int(t.size), settings=settings)
-    return cert, duration
-
-
 def cmd_check(args):
     from .io import check_writable, write_json
 
@@ -704,8 +614,15 @@ def cmd_check(args):
     robot = robot_from_args(args)
     spec, _ = build_spec(args, robot)
     samples = _read_path(args, robot, timed=True)
+    import planner
+
     with progress(f"checking {len(samples.q)} samples"):
-        cert, duration = check_trajectory(robot, samples, spec, args.rate)
+        try:
+            cert = planner.certify_samples(robot, samples.t, samples.q, spec, qd=samples.qd, qdd=samples.qdd,
+                                           rate=args.rate, max_samples=planner.MAX_SAMPLES)
+        except ValueError as exc:
+            raise CliError(f"{samples.source}: {exc}") from None
+    duration = float(samples.t[-1] - samples.t[0])
     if args.certificate:
         write_json(args.certificate, certificate_dict(cert, {"duration_s": duration,
                                                              "input": os.path.abspath(args.path)}))
@@ -735,49 +652,9 @@ SEPARATION_OPTIONS = (("human_speed", "--human-speed", "M_PER_S", "human approac
                       ("robot_uncertainty", "--robot-uncertainty", "M", "Z_r [m] (default 0.02, assumed)"))
 
 
-def replay_override(robot, samples, track, spec, separation, rate, pfl=True):
-    """Play a timed trajectory through a scaled-trajectory controller driven by :func:`planner.ssm.speed_override`.
-
-    At every controller tick ``t_n = n / rate`` (wall time) the controller is at trajectory time ``tau_n``;
-    the override ``k_n`` is computed from the nominal state there and the person's latest frame, and the
-    trajectory time advances by ``k_n / rate``. After the track's last frame the person is held there.
-    Runs until the trajectory ends, at most until ``max(T, track end) + 5 T`` (T the nominal duration).
-
-    Returns ``(t, tau, k, finished)``: wall times [s], trajectory times [s], override factors, and whether
-    the trajectory reached its end.
-    """
-    import numpy as np
-    from scipy.interpolate import CubicHermiteSpline, CubicSpline
-
-    from planner import ssm
-
-    ts = samples.t
-    spline = CubicHermiteSpline(ts, samples.q, samples.qd) if samples.qd is not None else CubicSpline(ts, samples.q)
-    dspline = spline.derivative()
-    t0, t1 = float(ts[0]), float(ts[-1])
-    t_limit = max(t1 - t0, float(track.t[-1])) + 5.0 * (t1 - t0)
-    dt = 1.0 / rate
-    n_max = int(math.ceil(t_limit * rate)) + 1
-    t_out, tau_out, k_out = [], [], []
-    tau, finished = t0, False
-    for n in range(n_max + 1):
-        t = n * dt
-        q, qd = spline(tau), dspline(tau)
-        k = ssm.speed_override(robot, q, qd, track.at(t), spec, separation, pfl=pfl)
-        t_out.append(t)
-        tau_out.append(tau)
-        k_out.append(k)
-        if tau >= t1:
-            finished = True
-            break
-        tau = min(tau + k * dt, t1)
-    return np.array(t_out), np.array(tau_out), np.array(k_out), finished
-
-
 def cmd_replay(args):
     import numpy as np
 
-    import planner
     from planner import ssm
 
     from .io import atomic_file, atomic_path, read_human_track
@@ -787,7 +664,6 @@ def cmd_replay(args):
     if args.mode is not None or args.human_position is not None or spec.mode != "worst":
         raise CliError("replay: --mode and --human-position do not apply: the override takes the direction "
                        "from each site to each measured human point")
-    planner.resolve(spec, robot)  # fail fast on the spec
     samples = _read_path(args, robot, timed=True)
     if samples.t[0] < 0:
         raise CliError(f"{args.path}: time must be >= 0 [s], got {float(samples.t[0])!r} in the first sample")
@@ -801,7 +677,9 @@ def cmd_replay(args):
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise CliError(f"--out-dir {out_dir!r} is a file, not a folder")
     with progress(f"replaying {samples.t[-1] - samples.t[0]:.3f} s against {track.points.shape[1]} human points"):
-        t, tau, k, finished = replay_override(robot, samples, track, spec, separation, args.rate, pfl=not args.ssm_only)
+        run = ssm.replay(robot, samples.t, samples.q, track.t, track.points, spec, separation, qd=samples.qd,
+                         rate=args.rate, pfl=not args.ssm_only)
+    t, tau, k, finished = run.t, run.tau, run.override, run.finished
     import matplotlib
 
     matplotlib.use("Agg")
