@@ -20,5 +20,10 @@ def test_readme_python_blocks_run():
     assert namespace["t"][1] - namespace["t"][0] == 1 / 500
     # the SSM example: a certified retime, and an override that slows the fast motion near the person
     assert namespace["safe"].certificate.passed
+    # the combined retime and a failure that keeps its evidence
+    both = namespace["both"]
+    assert both.certificate.passed and len(both.certificate.hazards) == len(both.certificate.zones) == 3
+    failed = namespace["failed"]
+    assert not failed.success and failed.status == 4 and "zone 'operator'" in failed.message
     assert 0.2 < namespace["k"] < 0.5
     assert namespace["v"] == namespace["ssm"].allowed_speed(3.0, pfl_speed=0.2) > 0.2
