@@ -15,7 +15,8 @@ mass), :mod:`robots.paths` (Cartesian lines by IK), :mod:`robots.extras` (exampl
 """
 
 from .extras import EXAMPLE_ROBOTS, example_robot
-from .kinematics import MODES, SiteKinematics, effective_mass, site_energy, site_jacobians, site_kinematics
+from .kinematics import (MODES, JointStates, SiteKinematics, SiteLayout, effective_mass, joint_states, local_jacobians,
+                         site_energy, site_jacobians, site_joints, site_kinematics, site_layout)
 from .model import (DEFAULT_ACCELERATION_LIMIT, Robot, Segment, Site, from_model, from_urdf, with_armature,
                     with_payload)
 from .paths import JointPath, cartesian_line, cartesian_path, frame_pose, solve_ik
@@ -23,9 +24,10 @@ from .sites import MAX_SAMPLED_SITES, add_site, add_sites, sample_sites
 from .ur import PAPER_LINK_RADIUS, UR_GEAR_RATIO, UR_ROTOR_INERTIA, ur3, ur5, ur_armature
 
 __all__ = [
-    "DEFAULT_ACCELERATION_LIMIT", "EXAMPLE_ROBOTS", "MAX_SAMPLED_SITES", "JointPath", "MODES", "PAPER_LINK_RADIUS", "Robot", "Segment",
-    "Site", "SiteKinematics", "UR_GEAR_RATIO", "UR_ROTOR_INERTIA", "add_site", "add_sites", "cartesian_line",
-    "cartesian_path", "effective_mass", "example_robot", "frame_pose", "from_model", "from_urdf", "sample_sites",
-    "site_energy", "site_jacobians", "site_kinematics", "solve_ik", "ur3", "ur5", "ur_armature", "with_armature",
-    "with_payload",
+    "DEFAULT_ACCELERATION_LIMIT", "EXAMPLE_ROBOTS", "MAX_SAMPLED_SITES", "JointPath", "JointStates", "MODES",
+    "PAPER_LINK_RADIUS", "Robot", "Segment", "Site", "SiteKinematics", "SiteLayout", "UR_GEAR_RATIO",
+    "UR_ROTOR_INERTIA", "add_site", "add_sites", "cartesian_line", "cartesian_path", "effective_mass",
+    "example_robot", "frame_pose", "from_model", "from_urdf", "joint_states", "local_jacobians", "sample_sites",
+    "site_energy", "site_jacobians", "site_joints", "site_kinematics", "site_layout", "solve_ik", "ur3", "ur5",
+    "ur_armature", "with_armature", "with_payload",
 ]

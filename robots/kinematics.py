@@ -6,10 +6,12 @@ The effective mass of the robot at a point in a unit direction ``u`` (Khatib 199
 
 ``J`` (3 x n) the linear Jacobian of the site point in the world frame (pinocchio
 ``LOCAL_WORLD_ALIGNED``), ``M`` the joint-space mass matrix including the motor reflected inertia
-(``model.armature`` on its diagonal). Per configuration, ``M^-1`` (pinocchio ``computeMinverse``) and
-the joint Jacobians (``computeJointJacobians``) are computed once and shared by every site: a site's
-Jacobian is the world-frame spatial Jacobian of its supporting joints shifted to the site point,
-``J_p = J_lin - [p]x J_ang``; the rest is vectorised over grid points and sites.
+(``model.armature`` on its diagonal). Per configuration, one pinocchio pass (:func:`joint_states`:
+``computeMinverse``, which also fills the joint placements and the world-frame joint Jacobian) is shared
+by every site and every function of this module (pass it on with ``states=``): a site's Jacobian is the
+world-frame spatial Jacobian of its supporting joints shifted to the site point,
+``J_p = J_lin - [p]x J_ang``; the rest is vectorised over grid points and sites. Where each site sits on
+the robot is computed once per (robot, sites) (:func:`site_layout`).
 
 Collision direction modes (``u`` is always perpendicular to the link axis for a cylinder or edge site,
 which can only be hit radially; a sphere site can be hit along any direction):
@@ -33,11 +35,15 @@ undefined; the direction of largest effective mass in the admissible plane is us
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 import pinocchio as pin
+from numpy.lib.stride_tricks import as_strided
+
+import vsensor
 
 from . import _checks
 from .model import Robot
@@ -86,8 +92,16 @@ class SiteKinematics:
 
     @property
     def reduced_mass(self) -> np.ndarray:
-        """Two-body reduced mass mu = m M_h / (m + M_h) [kg], shape (N, S)."""
-        return 1.0 / (1.0 / self.effective_mass + 1.0 / self.human_mass)
+        """Two-body reduced mass mu = m M_h / (m + M_h) [kg] (:func:`vsensor.reduced_mass`), shape (N, S).
+
+        Where no joint moves the site along its direction (``effective_mass`` inf) it is M_h."""
+        m = self.effective_mass
+        blocked = np.isinf(m)
+        if not blocked.any():
+            return np.asarray(vsensor.reduced_mass(m, self.human_mass))
+        mu = np.full(m.shape, self.human_mass)
+        mu[~blocked] = vsensor.reduced_mass(m[~blocked], self.human_mass)
+        return mu
 
     @property
     def energy(self) -> np.ndarray:
@@ -117,6 +131,7 @@ def _site_list(robot: Robot, sites):
 
 
 def _support_mask(model: pin.Model, joint: int) -> np.ndarray:
+    """Velocity dofs (nv,) of the joints supporting ``joint`` (``model.supports``, the universe excluded)."""
     mask = np.zeros(model.nv, dtype=bool)
     for j in model.supports[joint][1:]:
         iv = model.joints[j].idx_v
@@ -124,50 +139,402 @@ def _support_mask(model: pin.Model, joint: int) -> np.ndarray:
     return mask
 
 
-@lru_cache(maxsize=32)
-def _site_layout(robot: Robot, names: tuple):
-    """Per-robot constants of a site list: supporting joints, local points and axes, joint masks.
+# --- the per-configuration pinocchio pass ---------------------------------------------------------------
 
-    Cached per (robot, sites): robots are immutable records (``eq=False``: hashed by identity)."""
+
+@dataclass(frozen=True, eq=False)
+class JointStates:
+    """Pinocchio's per-configuration quantities at N configurations of one robot (:func:`joint_states`).
+
+    The one pinocchio pass every site function of this module builds on; compute it once and pass it
+    as ``states=`` to several of them (or to one of them for several site lists). The arrays are shared,
+    not copied: do not modify them.
+
+    Attributes
+    ----------
+    q : numpy.ndarray, shape (N, nq)
+        Joint configurations [rad] (a copy of the input).
+    joints : tuple of int
+        Pinocchio joint ids whose placements are stored, sorted, in the order of axis 1 of ``placement``.
+    inverse_mass_matrix : numpy.ndarray, shape (N, nv, nv)
+        Symmetric inverse joint-space mass matrix M^-1 (motor reflected inertia ``model.armature``
+        included) [1/(kg m^2) for revolute joints, 1/kg for prismatic ones].
+    jacobian : numpy.ndarray, shape (N, 6, nv)
+        Pinocchio's world-frame joint Jacobian ``data.J`` as ``computeMinverse`` fills it, the columns
+        of every joint: column i is the spatial motion ``[linear; angular]`` of dof i, expressed in the
+        world frame at the world origin [m/rad; rad/rad] (for revolute dofs).
+    placement : numpy.ndarray, shape (N, len(joints), 4, 4)
+        World placements ``oMi`` of ``joints`` as homogeneous transforms (rotation; translation [m]).
+    """
+
+    q: np.ndarray
+    joints: tuple
+    inverse_mass_matrix: np.ndarray
+    jacobian: np.ndarray
+    placement: np.ndarray
+
+    def __len__(self) -> int:
+        """Number of configurations N."""
+        return self.q.shape[0]
+
+    def take(self, index) -> "JointStates":
+        """The configurations ``index`` (1-d integer array, numpy fancy indexing on axis 0: any order,
+        repeats allowed), with the same joints."""
+        idx = np.asarray(index)
+        if idx.ndim != 1 or not (idx.dtype.kind in "iu" or idx.size == 0):
+            raise ValueError(f"index must be a 1-d array of integers, got {idx.dtype} of shape {idx.shape}")
+        idx = idx.astype(np.intp, copy=False)
+        return JointStates(self.q[idx], self.joints, self.inverse_mass_matrix[idx], self.jacobian[idx],
+                           self.placement[idx])
+
+    @staticmethod
+    def concatenate(parts) -> "JointStates":
+        """The configurations of all ``parts`` (JointStates of one robot with the same ``joints``), in order."""
+        parts = tuple(parts)
+        if not parts or not all(isinstance(p, JointStates) for p in parts):
+            raise ValueError("concatenate needs at least one JointStates (and only JointStates)")
+        joints = parts[0].joints
+        for p in parts[1:]:
+            if p.joints != joints:
+                raise ValueError(f"cannot concatenate JointStates of different joints: {joints} and {p.joints}")
+
+        def stacked(name):
+            return np.concatenate([getattr(p, name) for p in parts])
+
+        return JointStates(q=stacked("q"), joints=joints, inverse_mass_matrix=stacked("inverse_mass_matrix"),
+                           jacobian=stacked("jacobian"), placement=stacked("placement"))
+
+
+def _joint_ids(robot: Robot, joints) -> tuple:
+    """Sorted unique pinocchio joint ids; default every joint but the universe (0)."""
+    njoints = robot.model.njoints
+    if joints is None:
+        return tuple(range(1, njoints))
+    if isinstance(joints, (str, bytes)) or not hasattr(joints, "__iter__"):
+        raise ValueError(f"joints must be a sequence of pinocchio joint ids, got {joints!r}")
+    ids = set()
+    for j in joints:
+        try:
+            jj = operator.index(j)
+        except TypeError:
+            raise ValueError(f"joints must be pinocchio joint ids (integers), got {j!r}") from None
+        if not 0 <= jj < njoints:
+            raise ValueError(f"joints must be pinocchio joint ids 0 .. {njoints - 1} of robot {robot.name!r}, "
+                             f"got {jj}")
+        ids.add(jj)
+    return tuple(sorted(ids))
+
+
+def _address(arr: np.ndarray) -> int:
+    return arr.__array_interface__["data"][0]
+
+
+@lru_cache(maxsize=32)
+def _live_views(robot: Robot):
+    """numpy views of pinocchio's own buffers in ``robot.data``, which every pass rewrites in place, or None.
+
+    ``data.J`` as (6, nv), and ``[R | t]`` (3, 4) of every joint placement ``data.oMi`` as one strided
+    (njoints, 3, 4) view: ``oMi`` is a contiguous ``std::vector`` of SE3 records, each a column-major
+    rotation followed by the translation, which is ``[R | t]`` column-major. Copying from views fetched
+    once saves a getter call per array and configuration (the pass is the planner's hot path). The
+    layout is checked here, record by record (addresses and strides, and that two fetches share memory);
+    None if it does not hold (another pinocchio build), and :func:`joint_states` then fetches every time.
+    Cached per robot (which keeps its data, hence the buffers, alive).
+    """
+    data, nv = robot.data, robot.model.nv
+    oMi = data.oMi
+    J = data.J.reshape(6, nv)  # (6,) for one dof
+    rot = [oMi[j].rotation for j in range(len(oMi))]
+    trans = [oMi[j].translation for j in range(len(oMi))]
+    base = _address(rot[0])
+    step = _address(rot[1]) - base if len(rot) > 1 else 96
+    ok = (np.shares_memory(J, data.J) and np.shares_memory(rot[0], oMi[0].rotation)
+          and all(r.dtype == np.float64 and r.shape == (3, 3) and r.strides == (8, 24) and t.strides == (8,)
+                  and _address(r) == base + j * step and _address(t) == base + j * step + 72
+                  for j, (r, t) in enumerate(zip(rot, trans))))
+    if not ok:
+        return None
+    return J, as_strided(rot[0], shape=(len(rot), 3, 4), strides=(step, 8, 24), writeable=False)
+
+
+@lru_cache(maxsize=8)
+def _upper(nv: int):
+    """Indices (rows, columns) of the strict upper triangle of an (nv, nv) matrix (read-only, cached)."""
+    iu, ju = np.triu_indices(nv, 1)
+    iu.flags.writeable = ju.flags.writeable = False
+    return iu, ju
+
+
+def joint_states(robot: Robot, q, joints=None) -> JointStates:
+    """One pinocchio pass per configuration: M^-1, the world-frame joint Jacobian and joint placements.
+
+    Per configuration one ``pinocchio.computeMinverse``, whose first forward pass (pinocchio
+    ``algorithm/aba.hxx``, ComputeMinverseForwardStep1) also fills the joint placements ``data.oMi`` and
+    the world-frame joint Jacobian ``data.J``; those are copied out with M^-1 (no second kinematics pass).
+    ``tests/test_kinematics_kernel.py`` checks the result against pinocchio's own ``computeMinverse``,
+    ``computeJointJacobians`` and ``forwardKinematics``.
+
+    Parameters
+    ----------
+    robot : Robot
+    q : array_like, shape (N, nq) or (nq,)
+        Joint configurations [rad].
+    joints : sequence of int, optional
+        Pinocchio joint ids whose placements to keep (:func:`site_joints` gives those a site list needs);
+        default every joint of the model except the universe (0).
+
+    Returns
+    -------
+    JointStates
+        N = len(q) rows (1 for a single configuration). Uses ``robot.data`` (not thread-safe per robot).
+    """
+    q = np.array(_checks.configurations(robot, q, "q"))
+    joints = _joint_ids(robot, joints)
+    model, data = robot.model, robot.data
+    n, nv = q.shape[0], model.nv
+    Minv = np.empty((n, nv, nv))
+    J = np.empty((n, 6, nv))
+    H = np.empty((n, len(joints), 4, 4))
+    H[:, :, 3] = (0.0, 0.0, 0.0, 1.0)
+    minv = pin.computeMinverse
+    views = _live_views(robot) if joints else None
+    if views is not None:
+        J_now, placements = views
+        lo, hi = joints[0], joints[-1]
+        step = joints[1] - lo if len(joints) > 1 else 1
+        if joints == tuple(range(lo, hi + 1, step)):  # evenly spaced (one or two joints, a range): in place
+            P_now, P, pick = placements[lo:hi + 1:step], H[:, :, :3, :], None
+        else:  # the range covering them, then the joints wanted
+            P_now, pick = placements[lo:hi + 1], [j - lo for j in joints]
+            P = np.empty((n,) + P_now.shape)
+        for k, qk in enumerate(q):
+            Minv[k] = minv(model, data, qk)
+            J[k] = J_now
+            P[k] = P_now
+        if pick is not None:
+            H[:, :, :3, :] = P[:, pick]
+    else:
+        oMi = data.oMi
+        for k, qk in enumerate(q):
+            Minv[k] = minv(model, data, qk)
+            J[k] = data.J.reshape(6, nv)
+            for i, j in enumerate(joints):
+                H[k, i] = oMi[j].homogeneous
+    iu, ju = _upper(nv)
+    Minv[:, ju, iu] = Minv[:, iu, ju]  # computeMinverse fills the upper triangle only
+    return JointStates(q=q, joints=joints, inverse_mass_matrix=Minv, jacobian=J, placement=H)
+
+
+def _local_jacobians(states: JointStates, idx: tuple, masks: np.ndarray) -> np.ndarray:
+    """LOCAL Jacobians (len(idx), N, 6, nv) of joints ``states.joints[i]`` for i in ``idx``, their
+    supporting dofs ``masks`` (len(idx), nv), from the world Jacobian and the placements.
+
+    With oMi = (R, t): ``J_local = Ad(oMi^-1) J_world``, ``Ad(oMi^-1) = [[R^T, -R^T [t]x], [0, R^T]]``
+    (column c of ``-R^T [t]x`` is ``R^T (e_c x t)``), on the columns of the supporting joints, zero
+    elsewhere: what ``pinocchio.getJointJacobian(..., LOCAL)`` returns. Joint-major, so that each joint's
+    (N, 6, nv) block is contiguous; one batched (6 x 6) product per joint, over its columns only."""
+    n, _, nv = states.jacobian.shape
+    Jw = states.jacobian
+    out = np.zeros((len(idx), n, 6, nv))
+    Ad = np.zeros((n, 6, 6))
+    for slot, i in enumerate(idx):
+        R, t = states.placement[:, i, :3, :3], states.placement[:, i, :3, 3]
+        Ad[:, :3, :3] = Ad[:, 3:, 3:] = R.swapaxes(1, 2)
+        t0, t1, t2 = t[:, 0, None], t[:, 1, None], t[:, 2, None]
+        r0, r1, r2 = R[:, 0], R[:, 1], R[:, 2]  # rows of R: columns of R^T
+        Ad[:, :3, 3] = t1 * r2 - t2 * r1
+        Ad[:, :3, 4] = t2 * r0 - t0 * r2
+        Ad[:, :3, 5] = t0 * r1 - t1 * r0
+        cols = np.flatnonzero(masks[slot])
+        if cols.size and cols[-1] - cols[0] + 1 == cols.size:  # one run of dofs (a serial chain): slices
+            a, b = cols[0], cols[-1] + 1
+            np.matmul(Ad, Jw[:, :, a:b], out=out[slot, :, :, a:b])
+        elif cols.size:
+            out[slot][..., cols] = Ad @ Jw[:, :, cols]
+    return out
+
+
+def local_jacobians(robot: Robot, states: JointStates, joints=None) -> np.ndarray:
+    """Joint Jacobians in each joint's own (LOCAL) frame, from a :class:`JointStates`, without pinocchio.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot ``states`` was computed for.
+    states : JointStates
+    joints : sequence of int, optional
+        Pinocchio joint ids (each in ``states.joints``); default ``states.joints``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, len(joints), 6, nv)
+        What ``pinocchio.getJointJacobian(model, data, j, LOCAL)`` gives after the pass at each
+        configuration: the spatial motion ``[linear; angular]`` of joint j's frame, expressed in that frame,
+        per unit rate of each dof that moves it [m/rad; rad/rad]; zero columns for the other dofs.
+    """
+    joints = states.joints if joints is None else _joint_ids(robot, joints)
+    idx = _state_index(robot, states, joints, "local_jacobians")
+    masks = np.array([_support_mask(robot.model, j) for j in joints]).reshape(len(joints), robot.model.nv)
+    return _local_jacobians(states, idx, masks).transpose(1, 0, 2, 3)
+
+
+def _state_index(robot: Robot, states: JointStates, joints: tuple, needed_by: str) -> tuple:
+    """Positions of ``joints`` in ``states.joints``; ValueError naming the first one missing."""
+    slot = {j: i for i, j in enumerate(states.joints)}
+    for j in joints:
+        if j not in slot:
+            raise ValueError(f"states lacks joint {j} ({robot.model.names[j]!r}), needed by {needed_by}; it holds "
+                             f"joints {states.joints}: compute them with joint_states(robot, q, joints) including "
+                             f"it (site_joints(robot, sites) gives a site list's joints)")
+    return tuple(slot[j] for j in joints)
+
+
+def _states_at(robot: Robot, q: np.ndarray, joints: tuple, states, needed_by: str, name: str = "q_path"):
+    """``states`` checked against the configurations ``q`` (N, nq) and the ``joints`` needed (computed by
+    :func:`joint_states` if None), and the positions of ``joints`` in it."""
+    if states is None:
+        states = joint_states(robot, q, joints)
+        return states, tuple(range(len(joints)))
+    if not isinstance(states, JointStates):
+        raise ValueError(f"states must be a robots.JointStates (from robots.joint_states), got {type(states).__name__}")
+    nv = robot.model.nv
+    n = q.shape[0]
+    shapes = {"q": (n, robot.model.nq), "inverse_mass_matrix": (n, nv, nv), "jacobian": (n, 6, nv),
+              "placement": (n, len(states.joints), 4, 4)}
+    for field_name, shape in shapes.items():
+        got = getattr(states, field_name).shape
+        if got != shape:
+            raise ValueError(f"states.{field_name} has shape {got}, expected {shape} for {name} of shape {q.shape} "
+                             f"on robot {robot.name!r} ({n} configurations, nv = {nv})")
+    if not np.array_equal(states.q, q):
+        bad = int(np.argwhere(np.any(states.q != q, axis=1))[0, 0])
+        raise ValueError(f"states were computed at other configurations than {name} (first at row {bad}: "
+                         f"{states.q[bad].tolist()} vs {q[bad].tolist()})")
+    return states, _state_index(robot, states, joints, needed_by)
+
+
+# --- where the sites sit ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class SiteLayout:
+    """Where a list of contact sites sits on a robot: constants per (robot, sites) (:func:`site_layout`).
+
+    Attributes
+    ----------
+    sites : tuple of str
+        Site names, in the order of axis 0 of the arrays.
+    joints : tuple of int
+        Sorted pinocchio ids of the sites' parent joints (:func:`site_joints`).
+    slot : numpy.ndarray, shape (S,), int
+        Index into ``joints`` of each site's parent joint.
+    point : numpy.ndarray, shape (S, 3)
+        Site points [m] in their parent joint's frame.
+    axis : numpy.ndarray, shape (S, 3)
+        Unit link axes in the parent joint's frame; zeros for sphere sites.
+    mask : numpy.ndarray, shape (S, nv), bool
+        The dofs that move each site (those of the joints supporting its parent joint).
+    """
+
+    sites: tuple
+    joints: tuple
+    slot: np.ndarray
+    point: np.ndarray
+    axis: np.ndarray
+    mask: np.ndarray
+
+    @cached_property
+    def _energy_groups(self) -> tuple:
+        """Constant row blocks of :func:`site_energy`: per group of sites with a k-dimensional admissible
+        plane (k = 2 for cylinder and edge sites, 3 for spheres), the group's site columns (ordered by
+        parent joint) and, per parent joint slot, the block of those sites it carries with the rows that
+        turn the joint's LOCAL spatial Jacobian (6 x nv) into site quantities in the parent joint frame:
+        ``[e^T, (p x e)^T]`` for the plane basis vectors ``e`` (the point velocity ``v = lin + ang x p``
+        projected on ``e``), then, for cylinder sites, the same for the link axis."""
+        cylinder = np.any(self.axis != 0, axis=1)
+        groups = []
+        for k in (2, 3):
+            # the group's sites, ordered by parent joint so that each joint's rows form one block
+            cols = sorted(np.flatnonzero(cylinder == (k == 2)).tolist(), key=lambda i: (self.slot[i], i))
+            if not cols:
+                continue
+            blocks, start = [], 0
+            for slot in range(len(self.joints)):
+                mine = [i for i in cols if self.slot[i] == slot]
+                if not mine:
+                    continue
+                plane, along = [], []
+                for i in mine:
+                    p, a = self.point[i], self.axis[i]
+                    if k == 2:
+                        E = _plane_basis(a[None])[0].T  # (2,3) rows e1, e2
+                        along.append(np.r_[a, np.cross(p, a)])
+                    else:
+                        E = np.eye(3)
+                    plane.extend(np.c_[E, np.cross(p, E)])
+                rows = np.array(plane + along)  # (n k + n_axis, 6): plane rows first
+                rows.flags.writeable = False
+                blocks.append((slot, start, start + len(mine), rows))
+                start += len(mine)
+            cols = np.array(cols)
+            cols.flags.writeable = False
+            groups.append((cols, k, tuple(blocks)))
+        return tuple(groups)
+
+
+@lru_cache(maxsize=32)
+def _layout(robot: Robot, names: tuple) -> SiteLayout:
+    """Cached per (robot, sites): robots are immutable records (``eq=False``: hashed by identity)."""
     model = robot.model
     sites = [robot.site(n) for n in names]
     frames = [model.frames[robot.frame_id(s.frame)] for s in sites]
-    parents = sorted({f.parentJoint for f in frames})
-    slot = {j: i for i, j in enumerate(parents)}
-    par = np.array([slot[f.parentJoint] for f in frames])
-    local_p = np.array([f.placement.translation for f in frames])  # (S,3) in the parent joint frame
-    local_a = np.array([f.placement.rotation @ s.axis if s.axis is not None else np.zeros(3)
-                        for f, s in zip(frames, sites)])
-    mask = np.array([_support_mask(model, f.parentJoint) for f in frames])  # (S,nv)
-    for arr in (par, local_p, local_a, mask):
+    joints = tuple(sorted({int(f.parentJoint) for f in frames}))
+    index = {j: i for i, j in enumerate(joints)}
+    slot = np.array([index[f.parentJoint] for f in frames], dtype=np.intp)
+    point = np.array([f.placement.translation for f in frames]).reshape(len(sites), 3)
+    axis = np.zeros((len(sites), 3))
+    for i, (f, s) in enumerate(zip(frames, sites)):
+        if s.axis is not None:
+            a = f.placement.rotation @ s.axis
+            axis[i] = a / np.linalg.norm(a)
+    mask = np.array([_support_mask(model, f.parentJoint) for f in frames]).reshape(len(sites), model.nv)
+    for arr in (slot, point, axis, mask):
         arr.flags.writeable = False  # shared by every call through the cache
-    return parents, par, local_p, local_a, mask
+    return SiteLayout(sites=names, joints=joints, slot=slot, point=point, axis=axis, mask=mask)
 
 
-def _site_arrays(robot: Robot, q: np.ndarray, sites):
-    """Per configuration: site points (N,S,3), world link axes (N,S,3), pinocchio's world-frame joint
-    Jacobian (N,6,nv) with each site's joint mask (S,nv), and the symmetric M^-1 (N,nv,nv)."""
-    model, data = robot.model, robot.data
-    n_pts, nv = q.shape[0], model.nv
-    parents, par, local_p, local_a, mask = _site_layout(robot, tuple(s.name for s in sites))
-    Jw = np.empty((n_pts, 6, nv))
-    Minv = np.empty((n_pts, nv, nv))
-    H = np.empty((n_pts, len(parents), 4, 4))
-    oMi = data.oMi
-    minv = pin.computeMinverse
-    shape_j, shape_m = (6, nv), (nv, nv)
-    for k in range(n_pts):
-        # computeMinverse fills data.oMi and the world joint Jacobian data.J on its way (see _local_arrays)
-        Minv[k] = minv(model, data, q[k]).reshape(shape_m)
-        Jw[k] = data.J.reshape(shape_j)
-        for i, j in enumerate(parents):
-            H[k, i] = oMi[j].homogeneous
+def site_layout(robot: Robot, sites=None) -> SiteLayout:
+    """Where the contact ``sites`` sit on ``robot``: parent joints, local points and axes, moving dofs.
+
+    Computed once per (robot, site names) and cached; the arrays are read-only.
+
+    Parameters
+    ----------
+    robot : Robot
+    sites : sequence of str (or Site), or str, optional
+        Site names; default all sites of the robot, in insertion order.
+
+    Returns
+    -------
+    SiteLayout
+    """
+    return _layout(robot, tuple(s.name for s in _site_list(robot, sites)))
+
+
+def site_joints(robot: Robot, sites=None) -> tuple:
+    """Sorted pinocchio ids of the parent joints of the ``sites``' frames: the ``joints`` a
+    :class:`JointStates` must hold for them (default all sites of the robot)."""
+    return site_layout(robot, sites).joints
+
+
+def _world_sites(layout: SiteLayout, states: JointStates, idx: tuple):
+    """Site points (N, S, 3) [m] and unit link axes (N, S, 3) in the world frame."""
+    H = states.placement if idx == tuple(range(len(states.joints))) else states.placement[:, list(idx)]
     R, t = H[..., :3, :3], H[..., :3, 3]
-    Minv = np.triu(Minv) + np.swapaxes(np.triu(Minv, 1), 1, 2)
-    Rs = R[:, par]  # (N,S,3,3)
-    pos = (Rs @ local_p[:, :, None])[..., 0] + t[:, par]
-    axis = (Rs @ local_a[:, :, None])[..., 0]
-    return pos, axis, Jw, mask, Minv
+    Rs = R[:, layout.slot]  # (N,S,3,3)
+    pos = (Rs @ layout.point[:, :, None])[..., 0] + t[:, layout.slot]
+    axis = (Rs @ layout.axis[:, :, None])[..., 0]
+    return pos, axis
 
 
 def _cross(a, b):
@@ -302,7 +669,7 @@ def _path_inputs(robot: Robot, q_path, dq_ds, human_mass):
 
 
 def site_kinematics(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", human_mass: float = math.inf,
-                    direction=None, human_position=None) -> SiteKinematics:
+                    direction=None, human_position=None, *, states=None) -> SiteKinematics:
     """Positions, velocities, collision directions and effective masses of sites along a joint path.
 
     Parameters
@@ -325,6 +692,9 @@ def site_kinematics(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst"
     human_position : array_like, shape (3,), optional
         ``"fixed"`` mode, instead of ``direction``: a point [m] in the world; u points from the site
         towards it (projected as above).
+    states : JointStates, optional
+        The pinocchio pass at exactly ``q_path`` (:func:`joint_states`), holding at least the sites'
+        joints (:func:`site_joints`); computed here if not given.
 
     Returns
     -------
@@ -334,6 +704,7 @@ def site_kinematics(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst"
         raise ValueError(f"mode must be one of {', '.join(map(repr, MODES))}, got {mode!r}")
     human_mass, q, dq = _path_inputs(robot, q_path, dq_ds, human_mass)
     site_objs = _site_list(robot, sites)
+    layout = _layout(robot, tuple(s.name for s in site_objs))
     n_pts, n_sites = q.shape[0], len(site_objs)
     target = None
     if mode == "fixed":
@@ -342,7 +713,9 @@ def site_kinematics(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst"
     elif direction is not None or human_position is not None:
         raise ValueError(f"direction= and human_position= are only used with mode='fixed', got mode={mode!r}")
 
-    pos, axis, Jw, mask, Minv = _site_arrays(robot, q, site_objs)
+    states, idx = _states_at(robot, q, layout.joints, states, "the sites")
+    pos, axis = _world_sites(layout, states, idx)
+    Jw, mask, Minv = states.jacobian, layout.mask, states.inverse_mass_matrix
     v = _site_velocity(Jw, pos, mask, dq)  # J q', (N,S,3)
 
     if mode == "fixed":
@@ -384,7 +757,7 @@ def site_kinematics(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst"
                           normal_speed=np.sum(u * v, axis=-1), effective_mass=mass)
 
 
-def site_jacobians(robot: Robot, q_path, sites=None):
+def site_jacobians(robot: Robot, q_path, sites=None, *, states=None):
     """World positions, link axes and linear Jacobians of sites, and M^-1, along a joint path.
 
     For callers that need the site geometry itself (distances to a person, directions of their own
@@ -397,6 +770,9 @@ def site_jacobians(robot: Robot, q_path, sites=None):
         Joint configurations [rad].
     sites : sequence of str, optional
         Site names; default all sites of the robot.
+    states : JointStates, optional
+        The pinocchio pass at exactly ``q_path`` (:func:`joint_states`), holding at least the sites'
+        joints; computed here if not given.
 
     Returns
     -------
@@ -407,98 +783,14 @@ def site_jacobians(robot: Robot, q_path, sites=None):
     jacobian : numpy.ndarray, shape (N, S, 3, nv)
         Linear Jacobians of the site points, world frame (``LOCAL_WORLD_ALIGNED``) [m/rad].
     inverse_mass_matrix : numpy.ndarray, shape (N, nv, nv)
-        Symmetric M^-1 (armature included).
+        Symmetric M^-1 (armature included) (``states.inverse_mass_matrix`` itself, not a copy).
     """
     q = _checks.configurations(robot, q_path, "q_path")
-    pos, axis, Jw, mask, Minv = _site_arrays(robot, q, _site_list(robot, sites))
+    layout = site_layout(robot, sites)
+    states, idx = _states_at(robot, q, layout.joints, states, "the sites")
+    pos, axis = _world_sites(layout, states, idx)
     eye = np.broadcast_to(np.eye(3), pos.shape + (3,))
-    return pos, axis, _projected_jacobian(Jw, pos, mask, eye), Minv
-
-
-@lru_cache(maxsize=32)
-def _local_layout(robot: Robot, names: tuple):
-    """Per-robot constants for :func:`site_energy`, cached per (robot, sites).
-
-    Returns the sites' parent joints and, per group of sites with a k-dimensional admissible plane
-    (k = 2 for cylinder and edge sites, 3 for spheres), the group's site columns (ordered by parent
-    joint) and, per parent joint, the block of those sites it carries with the constant rows that turn
-    the joint's LOCAL spatial Jacobian (6 x nv) into site quantities in the parent joint frame:
-    ``[e^T, (p x e)^T]`` for the plane basis vectors ``e`` (the point velocity ``v = lin + ang x p``
-    projected on ``e``), then, for cylinder sites, the same for the link axis.
-    """
-    model = robot.model
-    sites = [robot.site(n) for n in names]
-    frames = [model.frames[robot.frame_id(s.frame)] for s in sites]
-    parents = tuple(sorted({f.parentJoint for f in frames}))
-    slot_of = {j: i for i, j in enumerate(parents)}
-    groups = []
-    for k in (2, 3):
-        # the group's sites, ordered by parent joint so that each joint's rows form one block
-        cols = sorted((i for i, s in enumerate(sites) if (s.axis is not None) == (k == 2)),
-                      key=lambda i: (slot_of[frames[i].parentJoint], i))
-        if not cols:
-            continue
-        blocks, start = [], 0
-        for slot, joint in enumerate(parents):
-            mine = [i for i in cols if frames[i].parentJoint == joint]
-            if not mine:
-                continue
-            plane, along = [], []
-            for i in mine:
-                f, site = frames[i], sites[i]
-                p = f.placement.translation
-                if k == 2:
-                    a = f.placement.rotation @ site.axis
-                    E = _plane_basis(a[None])[0].T  # (2,3) rows e1, e2
-                    along.append(np.r_[a, np.cross(p, a)])
-                else:
-                    E = np.eye(3)
-                plane.extend(np.c_[E, np.cross(p, E)])
-            rows = np.array(plane + along)  # (n k + n_axis, 6): plane rows first
-            blocks.append((slot, start, start + len(mine), rows))
-            start += len(mine)
-        groups.append((np.array(cols), k, tuple(blocks)))
-    return parents, tuple(groups)
-
-
-def _local_arrays(robot: Robot, q: np.ndarray, parents: tuple):
-    """Per configuration: each parent joint's LOCAL spatial Jacobian (len(parents), N, 6, nv) and the
-    symmetric M^-1 (N, nv, nv), from one pinocchio pass per configuration shared by every site.
-
-    ``computeMinverse`` (the ABA-based inverse) fills ``data.oMi`` and the world joint Jacobian
-    ``data.J`` in its first forward pass (pinocchio ``algorithm/aba.hxx``, ComputeMinverseForwardStep1),
-    so ``getJointJacobian`` reads the Jacobians without a second kinematics pass;
-    ``tests/test_robots_kinematics.py`` checks the result against ``site_kinematics``."""
-    model, data = robot.model, robot.data
-    n_pts, nv = q.shape[0], model.nv
-    Jl = np.empty((len(parents), n_pts, 6, nv))
-    Minv = np.empty((n_pts, nv, nv))
-    minv, get, LOCAL = pin.computeMinverse, pin.getJointJacobian, pin.LOCAL
-    if nv == 1:  # pinocchio returns 1-d arrays for one dof
-        for k, qk in enumerate(q):
-            Minv[k] = minv(model, data, qk).reshape(1, 1)
-            for i, j in enumerate(parents):
-                Jl[i, k] = get(model, data, j, LOCAL).reshape(6, 1)
-    elif len(parents) == 1:
-        (j0,), (J0,) = parents, Jl
-        for k, qk in enumerate(q):
-            Minv[k] = minv(model, data, qk)
-            J0[k] = get(model, data, j0, LOCAL)
-    elif len(parents) == 2:
-        (j0, j1), (J0, J1) = parents, Jl
-        for k, qk in enumerate(q):
-            Minv[k] = minv(model, data, qk)
-            J0[k] = get(model, data, j0, LOCAL)
-            J1[k] = get(model, data, j1, LOCAL)
-    else:
-        slots = tuple(zip(parents, Jl))
-        for k, qk in enumerate(q):
-            Minv[k] = minv(model, data, qk)
-            for j, Ji in slots:
-                Ji[k] = get(model, data, j, LOCAL)
-    iu, ju = np.triu_indices(nv, 1)
-    Minv[:, ju, iu] = Minv[:, iu, ju]  # computeMinverse fills the upper triangle only
-    return Jl, Minv
+    return pos, axis, _projected_jacobian(states.jacobian, pos, layout.mask, eye), states.inverse_mass_matrix
 
 
 def _plane_energy(G, A, dq, Minv, k, mode, human_mass):
@@ -551,14 +843,16 @@ def _plane_energy(G, A, dq, Minv, k, mode, human_mass):
         return np.abs(w0 * b0 + w1 * b1), 1.0 / wBw  # w faces the motion: |u . v|
 
 
-def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", human_mass: float = math.inf):
+def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", human_mass: float = math.inf, *,
+                states=None):
     """Normal speed and effective mass of sites along a joint path: what the transferable energy needs.
 
     The same numbers as :func:`site_kinematics` (``normal_speed``, ``effective_mass``) for the
     ``"worst"`` and ``"velocity"`` modes, which do not depend on where the robot is in the world: they
-    are computed in each site's parent-joint frame, where the admissible plane is constant, so no world
-    placement is formed. About twice as fast; the planner's hot path. For ``"fixed"`` directions, or to
-    get positions and directions, use :func:`site_kinematics`.
+    are computed in each site's parent-joint frame, where the admissible plane is constant (from the
+    LOCAL parent-joint Jacobians, :func:`local_jacobians`), so no per-site world geometry is formed.
+    About twice as fast; the planner's hot path. For ``"fixed"`` directions, or to get positions and
+    directions, use :func:`site_kinematics`.
 
     Parameters
     ----------
@@ -571,6 +865,9 @@ def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", hu
     mode : {"worst", "velocity"}
     human_mass : float
         M_h [kg] used by ``"worst"``; ``inf`` (default) for a constrained contact.
+    states : JointStates, optional
+        The pinocchio pass at exactly ``q_path`` (:func:`joint_states`), holding at least the sites'
+        joints (:func:`site_joints`); computed here if not given.
 
     Returns
     -------
@@ -582,12 +879,14 @@ def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", hu
     if mode not in ("worst", "velocity"):
         raise ValueError(f"mode must be 'worst' or 'velocity' (use site_kinematics for 'fixed'), got {mode!r}")
     human_mass, q, dq = _path_inputs(robot, q_path, dq_ds, human_mass)
-    names = tuple(s.name for s in _site_list(robot, sites))
-    parents, groups = _local_layout(robot, names)
-    Jl, Minv = _local_arrays(robot, q, parents)
-    n_pts, nv = q.shape[0], robot.model.nv
-    normal_speed, mass = np.empty((n_pts, len(names))), np.empty((n_pts, len(names)))
-    for cols, k, blocks in groups:
+    layout = site_layout(robot, sites)
+    states, idx = _states_at(robot, q, layout.joints, states, "the sites")
+    n_pts, nv, n_sites = q.shape[0], robot.model.nv, len(layout.sites)
+    first = [int(np.flatnonzero(layout.slot == slot)[0]) for slot in range(len(layout.joints))]
+    Jl = _local_jacobians(states, idx, layout.mask[first])  # per parent joint (J, N, 6, nv)
+    Minv = states.inverse_mass_matrix
+    normal_speed, mass = np.empty((n_pts, n_sites)), np.empty((n_pts, n_sites))
+    for cols, k, blocks in layout._energy_groups:
         n_g = cols.size
         G = np.empty((n_pts, n_g * k, nv))  # P^T J_site, rows site-major, sites grouped by parent joint
         A = np.empty((n_pts, n_g if k == 2 else 0, nv))  # a^T J_site along the link axis (cylinders)
@@ -600,7 +899,7 @@ def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", hu
     return normal_speed, mass
 
 
-def effective_mass(robot: Robot, q, site, direction) -> float:
+def effective_mass(robot: Robot, q, site, direction, *, states=None) -> float:
     """Effective mass [kg] of the robot at ``site`` along ``direction`` in configuration ``q``.
 
     Parameters
@@ -612,6 +911,9 @@ def effective_mass(robot: Robot, q, site, direction) -> float:
         Site name (a key of ``robot.sites``).
     direction : array_like, shape (3,)
         Unit collision direction in the world frame (used as given, not projected).
+    states : JointStates, optional
+        The pinocchio pass at exactly ``q`` (one row, :func:`joint_states`), holding at least the site's
+        parent joint; computed here if not given.
 
     Returns
     -------
@@ -623,7 +925,9 @@ def effective_mass(robot: Robot, q, site, direction) -> float:
         raise ValueError(f"q must have shape ({robot.model.nq},), got shape {q.shape}")
     q = _checks.configurations(robot, q)
     u = _checks.unit_vector("direction", direction)
-    pos, _, Jw, mask, Minv = _site_arrays(robot, q, _site_list(robot, [site]))
-    g = _projected_jacobian(Jw, pos, mask, u.reshape(1, 1, 3, 1))[0, 0, 0]
-    val = float(g @ Minv[0] @ g)
+    layout = site_layout(robot, [site])
+    states, idx = _states_at(robot, q, layout.joints, states, f"site {layout.sites[0]!r}", name="q")
+    pos, _ = _world_sites(layout, states, idx)
+    g = _projected_jacobian(states.jacobian, pos, layout.mask, u.reshape(1, 1, 3, 1))[0, 0, 0]
+    val = float(g @ states.inverse_mass_matrix[0] @ g)
     return math.inf if val <= 0 else 1.0 / val
