@@ -1,4 +1,4 @@
-"""Robot models, contact sites, site kinematics and effective mass (issue 3). SI units throughout.
+"""Robot models, contact sites, site kinematics and effective mass. SI units throughout.
 
 >>> import numpy as np, robots
 >>> robot = robots.ur5()                       # CB3 UR5 with the paper's sites A, B, C
@@ -11,10 +11,10 @@ True
 
 Modules: :mod:`robots.model` (Robot, from_urdf), :mod:`robots.ur` (built-in UR5/UR3 and their
 sources), :mod:`robots.sites` (contact sites), :mod:`robots.kinematics` (site kinematics, effective
-mass), :mod:`robots.paths` (Cartesian lines by IK), :mod:`robots.extras` (example-robot-data).
+mass), :mod:`robots.paths` (Cartesian lines by IK), :mod:`robots.example_robots` (example-robot-data).
 """
 
-from .extras import EXAMPLE_ROBOTS, example_robot
+from .example_robots import EXAMPLE_ROBOTS, example_robot
 from .kinematics import (MODES, JointStates, SiteKinematics, SiteLayout, effective_mass, joint_states, local_jacobians,
                          site_energy, site_jacobians, site_joints, site_kinematics, site_layout)
 from .model import (DEFAULT_ACCELERATION_LIMIT, Robot, Segment, Site, from_model, from_urdf, with_armature,

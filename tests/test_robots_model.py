@@ -1,4 +1,4 @@
-"""Tests for robots.model / robots.ur / robots.sites / robots.extras: models, limits, sites, URDF loading."""
+"""Tests for robots.model / robots.ur / robots.sites / robots.example_robots: models, limits, sites, URDF loading."""
 
 import math
 import xml.etree.ElementTree as ET
@@ -165,7 +165,7 @@ def test_site_errors(ur5):
 
 
 def test_from_urdf_reads_limits_and_overrides():
-    path = robots.extras.example_robot_data_dir() + "/ur_description/urdf/ur5_robot.urdf"
+    path = robots.example_robots.example_robot_data_dir() + "/ur_description/urdf/ur5_robot.urdf"
     r = robots.from_urdf(path)
     # expected limits read from the XML independently of pinocchio
     limits = {j.get("name"): j.find("limit") for j in ET.parse(path).getroot().iter("joint")
@@ -186,7 +186,7 @@ def test_from_urdf_reads_limits_and_overrides():
 
 
 def test_from_urdf_errors(tmp_path):
-    path = robots.extras.example_robot_data_dir() + "/ur_description/urdf/ur5_robot.urdf"
+    path = robots.example_robots.example_robot_data_dir() + "/ur_description/urdf/ur5_robot.urdf"
     with pytest.raises(ValueError, match="URDF file not found"):
         robots.from_urdf(tmp_path / "missing.urdf")
     with pytest.raises(ValueError, match=r"acceleration_limit must be a scalar or have shape \(6,\)"):
