@@ -1,9 +1,11 @@
-"""Time of site kinematics (robots.site_kinematics) on a 1000-point joint path, against TOPP-RA.
+"""Time of site kinematics (robots.site_kinematics, robots.site_energy) on a 1000-point joint path, against TOPP-RA.
 
 Prints the median time for 1000 grid points x 3 sites (the paper's A, B, C on the UR5) and x 20
 sites (sampled along the arm), in the default ``worst`` mode, and the time of a plain TOPP-RA
-(joint velocity + acceleration constraints) on the same 1000-point grid, for the ratio. The target
-of issue 3 is well under the TOPP-RA time. No assertions.
+(joint velocity + acceleration constraints) on the same 1000-point grid, for the ratio (site
+kinematics should cost well under one TOPP-RA run); then ``robots.site_energy`` (the planner's hot
+path) and its pinocchio pass ``robots.joint_states`` against the floor under it, a bare Python loop of
+``pinocchio.computeMinverse`` calls. No assertions.
 
 Run: ``python benchmarks/robots_kinematics.py``.
 """
@@ -12,6 +14,7 @@ from __future__ import annotations
 
 
 import numpy as np
+import pinocchio as pin
 import toppra as ta
 import toppra.algorithm as algo
 import toppra.constraint as constraint
@@ -70,6 +73,22 @@ def main() -> None:
           f"  ({'feasible' if ok else 'infeasible'})")
     print(f"  ratio site kinematics / TOPP-RA: 3 sites {t3 / t_toppra:.2f}, 20 sites {t20 / t_toppra:.2f}")
     print(f"(one-off) Cartesian line by IK, {N_GRID} points: {t_ik * 1e3:7.1f} ms")
+
+    model, data = robot.model, robot.data
+    joints = robots.site_joints(robot, ["A", "B", "C"])
+
+    def bare_loop():
+        for qk in q:
+            pin.computeMinverse(model, data, qk)
+
+    t_se = median_time(lambda: robots.site_energy(robot, q, dq, human_mass=4.4), repeat=7)[0]
+    t_js = median_time(lambda: robots.joint_states(robot, q, joints), repeat=7)[0]
+    t_floor = median_time(bare_loop, repeat=7)[0]
+    print(f"robots.site_energy, worst mode, M_h = 4.4 kg, 3 sites: {t_se * 1e3:7.2f} ms")
+    print(f"  of which robots.joint_states (M^-1, world Jacobian, placements of joints {joints}): "
+          f"{t_js * 1e3:7.2f} ms")
+    print(f"  floor: bare Python loop of pinocchio.computeMinverse: {t_floor * 1e3:7.2f} ms "
+          f"(joint_states / floor {t_js / t_floor:.2f})")
 
 
 if __name__ == "__main__":
