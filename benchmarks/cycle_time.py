@@ -113,7 +113,7 @@ def paths(n_ur5: int, n_ur3: int):
 def spec_for(region: str) -> SafetySpec:
     """Free (transient) contact; forehead with its quasi-static limits (no transient ones, as the paper)."""
     return SafetySpec(sites=("A", "B", "C"), body_region=region, contact="transient",
-                      limits="quasi-static" if region == "forehead" else "transient")
+                      limit_set="quasi-static" if region == "forehead" else "transient")
 
 
 # ----------------------------------------------------------------------------- one case

@@ -68,7 +68,7 @@ def setup(n_sites: int = 3):
         names = list(robot.sites)[:n_sites]
         if len(names) < n_sites:
             raise ValueError(f"only {len(names)} sites sampled, {n_sites} asked")
-    spec = SafetySpec(sites=names, body_region="forehead", contact="transient", limits="quasi-static")
+    spec = SafetySpec(sites=names, body_region="forehead", contact="transient", limit_set="quasi-static")
     return robot, waypoints, spec
 
 

@@ -59,7 +59,7 @@ def paper_scenario(grids=(300, 1000)):
     q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
     q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
     waypoints = robots.cartesian_line(robot, q0, q1, n=50).q
-    spec = SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limits="quasi-static")
+    spec = SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limit_set="quasi-static")
     print("\nUR5 paper scenario, safe retime vs IPOPT with the same joint limits and final safety bound")
     print(f"{'N':>5} {'T_retime[s]':>12} {'T_ipopt[s]':>11} {'gap':>10} {'ipopt[s]':>9}  status")
     for n in grids:

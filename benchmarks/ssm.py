@@ -127,7 +127,7 @@ def override_speed(robot):
     pts = rng.uniform(-1.5, 1.5, (50, 3))
     for n_sites, rob in ((20, r20), (3, robot)):
         names = list(rob.sites)[:n_sites] if n_sites == 20 else ["A", "B", "C"]
-        spec = planner.SafetySpec(sites=names, body_region="forehead", contact="transient", limits="quasi-static")
+        spec = planner.SafetySpec(sites=names, body_region="forehead", contact="transient", limit_set="quasi-static")
         call = lambda: ssm.speed_override(rob, q, qd, pts, spec)
         runs = [median_us(call, 2000) for _ in range(5)]
         plan = override._get_plan(rob, spec)
@@ -219,7 +219,7 @@ def main() -> None:
     ta.setup_logging("WARNING")
     robot = robots.ur5()
     waypoints = robots.cartesian_line(robot, Q0, Q1, n=50).q
-    spec = planner.SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limits="quasi-static")
+    spec = planner.SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limit_set="quasi-static")
     print("speed_override (UR5):")
     speed = override_speed(robot)
     print(f"cycle time, UR5 paper scenario, operator beside the path, N = {GRID}:")

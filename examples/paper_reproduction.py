@@ -35,7 +35,7 @@ def main(out_dir: str = "demo-output") -> None:
     path = robots.cartesian_line(robot, Q0, Q1, n=50)
     print("Paper scenario: UR5, tool on a straight line, sites A, B (forearm), C (wrist 2), radius 37.5 mm")
     print(f"  tool line: {np.max(path.position_error) * 1e3:.4f} mm worst IK tracking error over {len(path.s)} points")
-    spec = SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limits="quasi-static")
+    spec = SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limit_set="quasi-static")
     print("  body region: forehead, free (M_h = 4.4 kg), ISO/TS 15066 quasi-static limits 130 N, 130 N/cm^2\n")
 
     t0 = time.perf_counter()

@@ -35,7 +35,7 @@ def pick_and_place_path(robot, pick=(0.10, -0.15), place=(-0.15, 0.20), lift=0.1
 def main() -> None:
     robot = robots.ur5()
     waypoints = pick_and_place_path(robot)
-    spec = SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limits="quasi-static")
+    spec = SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limit_set="quasi-static")
     result = retime(robot, waypoints, spec, gridpoints=1000)
     t, q, qd, qdd = result.trajectory.sample(500.0)
     print(f"pick-and-place: {len(waypoints)} waypoints, kinematic-only {result.kinematic_duration:.3f} s, "

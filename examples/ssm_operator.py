@@ -27,7 +27,7 @@ from vsensor_cli import main as cli
 
 Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
 Q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
-SPEC = SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limits="quasi-static")
+SPEC = SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limit_set="quasi-static")
 #: T_r = 0.08 s is the fastest sensor response the paper quotes; C = 0.85 m the ISO 13855 minimum intrusion
 #: distance; deceleration, Z_d and Z_r keep the module's assumed defaults.
 FAST_SENSOR = ssm.SeparationModel(reaction_time=0.08, intrusion_distance=0.85)

@@ -2,7 +2,7 @@
 
 >>> from planner import retime, SafetySpec                      # doctest: +SKIP
 >>> result = retime(robot, waypoints, SafetySpec(sites=["A", "B", "C"], body_region="forehead",
-...                                              contact="transient", limits="quasi-static"))
+...                                              contact="transient", limit_set="quasi-static"))
 
 Modules: :mod:`planner.spec` (what must hold: :class:`SafetySpec`), :mod:`planner.constraints` (what a safety
 constraint gives the engine), :mod:`planner.pfl` (power and force limiting), :mod:`planner.ssm` (speed and

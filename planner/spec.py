@@ -5,10 +5,10 @@ Two separate choices, as in Shin et al. (Sensors 2019, Sec. 4):
 ``contact``
     the collision dynamics: ``"transient"`` — the body part is free, with its effective mass
     (``BodyRegion.human_mass``: ISO/TS 15066 Table A.3 for the presets); ``"quasi-static"`` — the body part is clamped (``M_h = inf``).
-``limits``
+``limit_set``
     the ISO/TS 15066 Table A.2 limit set: ``"transient"`` (2x the quasi-static values) or
     ``"quasi-static"``; it defaults to ``contact``. The skull/forehead and the face have no transient
-    limits, so ``contact="transient"`` on the forehead needs ``limits="quasi-static"`` explicitly (the
+    limits, so ``contact="transient"`` on the forehead needs ``limit_set="quasi-static"`` explicitly (the
     paper's setting); without it :func:`resolve` raises.
 """
 
@@ -42,8 +42,9 @@ class SafetySpec:
     contact : {"transient", "quasi-static"}
         Free (Table A.3 mass) or clamped body part. Default ``"quasi-static"``: clamped is the
         conservative choice and, unlike transient, has limits for every body region.
-    limits : {"transient", "quasi-static"}, optional
-        ISO/TS 15066 limit set; default: the same as ``contact``.
+    limit_set : {"transient", "quasi-static"}, optional
+        ISO/TS 15066 Table A.2 limit set; default (None): the same as ``contact``. Always set after
+        construction.
     mode : {"worst", "velocity", "fixed"}
         Collision direction (see :func:`robots.site_kinematics`); ``"worst"`` is conservative.
         ``"fixed"``: towards ``human_position``, and only motion towards it counts.
@@ -54,15 +55,17 @@ class SafetySpec:
     sites: tuple | None = None
     body_region: object = "forehead"
     contact: str = "quasi-static"
-    limits: str | None = None
+    limit_set: str | None = None
     mode: str = "worst"
     human_position: tuple | None = None
 
     def __post_init__(self):
         if self.contact not in CONTACTS:
             raise ValueError(f"contact must be one of {CONTACTS}, got {self.contact!r}")
-        if self.limits is not None and self.limits not in CONTACTS:
-            raise ValueError(f"limits must be one of {CONTACTS} (or None to follow contact), got {self.limits!r}")
+        if self.limit_set is None:
+            object.__setattr__(self, "limit_set", self.contact)
+        if self.limit_set not in CONTACTS:
+            raise ValueError(f"limit_set must be one of {CONTACTS} (or None to follow contact), got {self.limit_set!r}")
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
         if (self.mode == "fixed") != (self.human_position is not None):
@@ -79,10 +82,6 @@ class SafetySpec:
         if self.sites is not None:
             object.__setattr__(self, "sites", (self.sites,) if isinstance(self.sites, str) else tuple(self.sites))
 
-    @property
-    def limit_set(self) -> str:
-        """The ISO limit set in force."""
-        return self.contact if self.limits is None else self.limits
 
 
 @dataclass(frozen=True)
@@ -173,7 +172,7 @@ def resolve(spec: SafetySpec, robot) -> tuple[Hazard, ...]:
             except ValueError as exc:
                 raise ValueError(f"site {name!r} on {region_name!r}: {exc}. For a free collision with the "
                                  f"quasi-static limits (the paper's setting) pass contact='transient', "
-                                 f"limits='quasi-static'") from None
+                                 f"limit_set='quasi-static'") from None
             if spec.contact == "transient":
                 human_mass = region.human_mass  # Table A.3 for the presets
             else:

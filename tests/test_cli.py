@@ -190,7 +190,7 @@ def test_check_passes_on_retimed_and_fails_when_fast(work, retimed, capsys):
     p = run("check", d / "fast.csv", "--robot", "ur5", *PAPER)
     assert p.returncode == 1, p.stdout + p.stderr
     assert "FAILED" in p.stdout
-    spec = planner.SafetySpec(sites=("A", "B", "C"), contact="transient", limits="quasi-static")
+    spec = planner.SafetySpec(sites=("A", "B", "C"), contact="transient", limit_set="quasi-static")
     res = planner.retime(work.robot, work.q, spec, gridpoints=int(GRID))
     t, q, qd, _ = res.kinematic_trajectory.sample(500.0)
     kin = {"joint_names": work.names,
@@ -217,7 +217,7 @@ def test_retime_spec_file_and_report(work, monkeypatch, capsys):
                      "--report", str(d / "rep")]) == 0
     assert len(calls) == 1
     robot, result, spec, out_dir = calls[0]
-    assert spec == planner.SafetySpec(sites=("C",), contact="transient", limits="quasi-static", mode="velocity")
+    assert spec == planner.SafetySpec(sites=("C",), contact="transient", limit_set="quasi-static", mode="velocity")
     assert isinstance(result, planner.RetimeResult) and out_dir == str(d / "rep") and os.path.isdir(out_dir)
     cert = strict_json(d / "s.certificate.json")
     assert [h["site"] for h in cert["hazards"]] == ["C"] and cert["settings"]["gridpoints"] == 100

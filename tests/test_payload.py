@@ -91,7 +91,7 @@ def test_extent_bound_is_above_every_body_within_the_radius(seed, radius, n):
 def test_payload_raises_effective_mass_and_slows_the_retime():
     wp = robots.cartesian_line(UR5, Q0, Q1, n=30).q
     spec = planner.SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient",
-                              limits="quasi-static")
+                              limit_set="quasi-static")
     loaded = robots.with_payload(UR5, 3.0, [0, 0, 0.05], radius=0.1)
     q, dq = np.vstack([Q0, Q1]), np.tile(Q1 - Q0, (2, 1))
     assert np.all(robots.site_energy(loaded, q, dq)[1] > robots.site_energy(UR5, q, dq)[1])

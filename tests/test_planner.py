@@ -22,7 +22,7 @@ Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
 Q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
 SITES = ("A", "B", "C")
 HUMAN_MASS = 4.4  # [kg] ISO/TS 15066 Table A.3, skull and forehead
-SPEC = planner.SafetySpec(sites=list(SITES), body_region="forehead", contact="transient", limits="quasi-static")
+SPEC = planner.SafetySpec(sites=list(SITES), body_region="forehead", contact="transient", limit_set="quasi-static")
 RANDOM_SEEDS = (0, 1, 2)
 CASES = ("line",) + tuple(f"random{s}" for s in RANDOM_SEEDS)
 GRID = {"line": 500, "random": 400}
@@ -384,7 +384,7 @@ def test_clamped_contact_is_not_faster(line_case, robot, line_waypoints):
     _, result = line_case
     clamped = planner.retime(robot, line_waypoints,
                              planner.SafetySpec(sites=list(SITES), body_region="forehead", contact="quasi-static",
-                                                limits="quasi-static"), gridpoints=GRID["line"])
+                                                limit_set="quasi-static"), gridpoints=GRID["line"])
     assert clamped.certificate.passed
     assert all(math.isinf(h.human_mass) for h in clamped.certificate.hazards)
     assert clamped.duration >= result.duration * (1 - 1e-9)
@@ -431,18 +431,18 @@ def test_times_not_increasing(robot):
 def test_unknown_site(robot):
     with pytest.raises(ValueError, match=r"unknown site 'Z'.*'A'"):
         planner.retime(robot, _short_path(), planner.SafetySpec(sites=["A", "Z"], contact="transient",
-                                                               limits="quasi-static"), gridpoints=50)
+                                                               limit_set="quasi-static"), gridpoints=50)
 
 
 def test_unknown_body_region(robot):
     with pytest.raises(ValueError, match=r"unknown body-region preset 'knee'.*forehead"):
         planner.retime(robot, _short_path(), planner.SafetySpec(sites=["A"], body_region="knee",
-                                                               contact="transient", limits="quasi-static"),
+                                                               contact="transient", limit_set="quasi-static"),
                        gridpoints=50)
 
 
 def test_forehead_transient_limits_not_permitted(robot):
-    with pytest.raises(ValueError, match=r"transient contact is not permitted.*limits='quasi-static'"):
+    with pytest.raises(ValueError, match=r"transient contact is not permitted.*limit_set='quasi-static'"):
         planner.retime(robot, _short_path(), planner.SafetySpec(sites=["A"], body_region="forehead",
                                                                contact="transient"), gridpoints=50)
 
@@ -450,8 +450,8 @@ def test_forehead_transient_limits_not_permitted(robot):
 def test_bad_spec_values():
     with pytest.raises(ValueError, match=r"contact must be one of"):
         planner.SafetySpec(contact="soft")
-    with pytest.raises(ValueError, match=r"limits must be one of"):
-        planner.SafetySpec(limits="soft")
+    with pytest.raises(ValueError, match=r"limit_set must be one of"):
+        planner.SafetySpec(limit_set="soft")
     with pytest.raises(ValueError, match=r"mode must be one of"):
         planner.SafetySpec(mode="sideways")
 
@@ -598,7 +598,7 @@ def test_fixed_direction_towards_a_person_is_not_slower_than_worst(line_case, ro
     _, worst = line_case
     person = (0.6, 0.4, 0.3)  # m, in front of the robot
     spec = planner.SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient",
-                              limits="quasi-static", mode="fixed", human_position=person)
+                              limit_set="quasi-static", mode="fixed", human_position=person)
     fixed = planner.retime(robot, line_waypoints, spec, gridpoints=worst.trajectory.gridpoints.size)
     assert fixed.certificate.passed
     assert np.all(fixed.x_upper >= worst.x_upper * (1 - 1e-9))
@@ -629,7 +629,7 @@ def test_several_regions_take_the_strictest(line_case, robot, line_waypoints):
                             source="test region, not a preset")
     grid = forehead_only.trajectory.gridpoints.size
     both = planner.retime(robot, line_waypoints, planner.SafetySpec(
-        sites=list(SITES), body_region=[fh, lenient], contact="transient", limits="quasi-static"), gridpoints=grid)
+        sites=list(SITES), body_region=[fh, lenient], contact="transient", limit_set="quasi-static"), gridpoints=grid)
     assert both.certificate.passed
     assert len(both.certificate.hazards) == 2 * len(SITES)
     assert {h.body_region for h in both.certificate.hazards} == {"forehead", "test-shoulder"}
@@ -638,7 +638,7 @@ def test_several_regions_take_the_strictest(line_case, robot, line_waypoints):
                            human_mass=4.4, source="forehead geometry with the face's 65 N limit (test only)")
     slower = planner.retime(robot, line_waypoints, planner.SafetySpec(
         sites=list(SITES), body_region={"A": fh, "B": fh, "C": [fh, strict]}, contact="transient",
-        limits="quasi-static"), gridpoints=grid)
+        limit_set="quasi-static"), gridpoints=grid)
     assert slower.certificate.passed
     assert slower.duration > forehead_only.duration * 1.05
     assert slower.certificate.sites["C"].body_region == "test-face"

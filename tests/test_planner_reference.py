@@ -266,7 +266,7 @@ def test_safe_retime_matches_ipopt_on_a_small_paper_case():
     q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
     q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
     waypoints = robots.cartesian_line(robot, q0, q1, n=30).q
-    spec = SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limits="quasi-static")
+    spec = SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limit_set="quasi-static")
     res = retime(robot, waypoints, spec, gridpoints=120)
     assert res.certificate.passed
     assert res.duration > 1.5 * res.kinematic_duration  # the safety bound is what limits this motion

@@ -23,7 +23,7 @@ Q1 = [1.2, -0.9, 1.1, -1.8, -1.57, 0.3]
 def case():
     robot = robots.ur5()
     spec = planner.SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient",
-                              limits="quasi-static")
+                              limit_set="quasi-static")
     result = planner.retime(robot, robots.cartesian_line(robot, Q0, Q1, n=20).q, spec, gridpoints=200)
     return robot, spec, result
 

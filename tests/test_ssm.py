@@ -23,7 +23,7 @@ from vsensor_cli import main as cli
 
 Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
 Q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
-SPEC = planner.SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limits="quasi-static")
+SPEC = planner.SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient", limit_set="quasi-static")
 GRID = 200
 DENSE_PER_INTERVAL = 20  # twice the certificate's
 #: A fast-sensor model (for tests where the conservative defaults would forbid all motion)
@@ -305,7 +305,7 @@ def operator(distance, regions=None):
 def many_sites(robot):
     r = robots.sample_sites(robot, spacing=0.09)
     return r, planner.SafetySpec(sites=list(r.sites)[:20], body_region="forehead", contact="transient",
-                                 limits="quasi-static")
+                                 limit_set="quasi-static")
 
 
 def test_override_is_one_when_nobody_is_near(robot):
@@ -324,7 +324,7 @@ def test_override_keeps_every_pair_within_allowed_speed(many_sites, seed):
         spec = planner.SafetySpec(sites=spec.sites, body_region="hand", contact="quasi-static")
     if seed >= 6:  # several exposed body regions: the smallest v_PFL over them
         spec = planner.SafetySpec(sites=spec.sites, body_region=("forehead", "hand", "chest"), contact="transient",
-                                  limits="quasi-static")
+                                  limit_set="quasi-static")
     rng = np.random.default_rng(seed)
     q = Q0 + rng.uniform(-1.0, 1.0, 6)
     qd = rng.uniform(-2.0, 2.0, 6)

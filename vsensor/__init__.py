@@ -14,7 +14,7 @@ and the largest normal speed that keeps both under the ISO/TS 15066 limits. SI u
 from . import iso, regions
 from .collision import METHODS, PeakResult, peak, reduced_mass
 from .contact import CYLINDER_SHAPE_FACTOR, Contact
-from .limits import EnergyBudget, energy_budget, max_safe_speed
+from .inverse import EnergyBudget, energy_budget, max_safe_speed
 from .regions import BodyRegion, body_region
 from .shapes import Cylinder, Flat, RoundedEdge, Sphere
 from .tissue import Linear, NeoHookean, Ogden, Tabulated, Tissue, fit_law, strain_at_pressure

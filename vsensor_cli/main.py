@@ -332,7 +332,7 @@ def build_spec(args, robot=None):
         raise CliError(f"gridpoints must be an integer >= 3, got {grid!r}")
     # SafetySpec checks the contact, limit set, mode and position; resolve the sites and body regions
     spec = planner.SafetySpec(sites=tuple(sites) if sites is not None else None, body_region=region,
-                              contact=values.get("contact", "quasi-static"), limits=values.get("limits"),
+                              contact=values.get("contact", "quasi-static"), limit_set=values.get("limits"),
                               mode=values.get("mode", "worst"), human_position=tuple(hp) if hp is not None else None)
     if robot is not None:
         planner.resolve(spec, robot)
@@ -371,7 +371,8 @@ def _fmt_ratio(x):
 
 
 _API_WORDS = (("; pass allow_quasi_static_for_transient=True to use the quasi-static limits instead", ""),
-              ("contact='transient', limits='quasi-static'", "--contact transient --limits quasi-static"),
+              ("contact='transient', limit_set='quasi-static'", "--contact transient --limits quasi-static"),
+              ("limit_set must be", "--limits must be"),
               ("use a lower rate", "use a lower --rate"), ("use a higher rate", "use a higher --rate"))
 
 

@@ -1,4 +1,4 @@
-"""Tests for vsensor.limits: energy budget E* and maximum safe speed v_max = sqrt(2 E* / mu)."""
+"""Tests for vsensor.inverse: energy budget E* and maximum safe speed v_max = sqrt(2 E* / mu)."""
 
 import math
 
