@@ -1,4 +1,4 @@
-"""Cycle-time loss of the certified safe retime against the alternatives (issue 6).
+"""Cycle-time loss of the certified safe retime against the alternatives.
 
 A seeded suite of paths x body regions. For each case, all on the same path and TOPP-RA grid, with the
 robot's joint velocity and acceleration limits:

@@ -1,8 +1,8 @@
 """Whole retime with certification against plain TOPP-RA on the same path and grid (prints figures).
 
 Case: the UR5 paper scenario (tool on a straight line between two postures, sites A, B, C, forehead,
-free contact with the quasi-static limits). Target of issue 4: retime <= 3x plain TOPP-RA (joint
-velocity and acceleration only) at N = 1000 with >= 10 dense samples per grid interval. Also the
+free contact with the quasi-static limits): retime with its certificate (>= 10 dense samples per grid
+interval and every 1 kHz tick) against plain TOPP-RA (joint velocity and acceleration only) at N = 1000. Also the
 scaling in N (100, 1000, 10 000) and in the number of sites (3, 20). Medians of repeated runs, both
 timings taken in the same run.
 

@@ -1,4 +1,4 @@
-"""Speed of the exact model and of the certified retime, against the paper's method and plain toppra (issue 6).
+"""Speed of the exact model and of the certified retime, against the paper's method and plain toppra.
 
 1. Exact peak evaluation (forehead preset, UR5 37.5 mm link cylinder): the energy method (vectorised)
    against the paper's time-stepping method implemented here (fixed-step RK4 from 0.2 ms to 20 ms,
@@ -120,7 +120,7 @@ def write_markdown(path, meta, peak, plan, mem):
     L.append("## Retime with certification vs plain toppra (UR5 paper scenario, forehead)\n")
     L.append("Same path and grid; plain toppra = TOPP-RA with the joint velocity and acceleration constraints "
              "only; retime = bound + TOPP-RA + dense exact re-check (>= 10 samples per interval and 1 kHz) + "
-             "tightening until certified. Issue 4's target is ratio <= 3 at N = 1000.\n")
+             "tightening until certified.\n")
     L.append("| N | sites | runs | plain toppra | retime + certify | ratio | TOPP-RA runs | dense samples |")
     L.append("|---|---|---|---|---|---|---|---|")
     for r in plan:

@@ -1,4 +1,4 @@
-"""Speed and separation monitoring + PFL (issue 7): cycle times and the online override's speed (prints figures).
+"""Speed and separation monitoring + PFL: cycle times and the online override's speed (prints figures).
 
 1. Cycle time on the UR5 paper scenario (tool on a straight line, sites A, B, C, forehead, free contact with
    the quasi-static limits) with a standing operator (a capsule, floor to 1.7 m, radius 0.2 m) beside the

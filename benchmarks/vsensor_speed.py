@@ -1,6 +1,6 @@
 """Throughput of the exact virtual collision sensor (prints figures; no assertions).
 
-Target (issue 2): >= 100 000 energy-method peak queries per second, vectorised, after the one-off
+Target: >= 100 000 energy-method peak queries per second, vectorised, after the one-off
 per-contact precomputation. For comparison the paper needed 0.59 s in MATLAB for one time-domain peak.
 
 Run: ``python benchmarks/vsensor_speed.py`` (or ``make bench``). Figures are medians of repeated runs.
