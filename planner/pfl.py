@@ -45,7 +45,7 @@ class HazardReport:
     human_mass : float
         ``M_h`` [kg] (``inf``: clamped).
     force_limit, pressure_limit : float
-        ISO/TS 15066 limits [N], [Pa].
+        The limits checked against [N], [Pa]: ISO/TS 15066 Table A.2 times ``1 - margin``.
     energy_budget : float
         ``E*`` [J], the largest transferable energy that keeps both limits.
     force_ratio, pressure_ratio : float
@@ -55,6 +55,8 @@ class HazardReport:
     worst_speed, worst_effective_mass : float
         Normal speed [m/s] and robot effective mass [kg] there.
     passed : bool
+    margin : float
+        The safety margin in force (the ratios are to the reduced limits).
     """
 
     site: str
@@ -70,6 +72,7 @@ class HazardReport:
     worst_speed: float
     worst_effective_mass: float
     passed: bool
+    margin: float = 0.0
     kind: ClassVar[str] = "pfl"
 
     @property
@@ -81,7 +84,8 @@ class HazardReport:
         """The worst sample in words."""
         what = "force" if self.force_ratio >= self.pressure_ratio else "pressure"
         verb = "still reaches" if not self.passed else "reaches"
-        return (f"site {self.site!r} on {self.body_region!r} {verb} {self.ratio:.4f} x its limit at gamma = "
+        limit = "its limit" if self.margin == 0 else f"its limit less a {100 * self.margin:g} % margin"
+        return (f"site {self.site!r} on {self.body_region!r} {verb} {self.ratio:.4f} x {limit} at gamma = "
                 f"{self.worst_gamma:.3f} (t = {self.worst_time:.3f} s; {what}, normal speed {self.worst_speed:.3g} "
                 f"m/s, effective mass {self.worst_effective_mass:.3g} kg)")
 
@@ -163,7 +167,8 @@ def check_samples(hazards, t, gamma, energy, speed, mass):
             site=h.site, body_region=h.region.name, human_mass=h.human_mass, force_limit=h.force_limit,
             pressure_limit=h.pressure_limit, energy_budget=h.energy_budget, force_ratio=float(np.max(f_ratio)),
             pressure_ratio=float(np.max(p_ratio)), worst_gamma=float(gamma[i]), worst_time=float(t[i]),
-            worst_speed=float(speed[i, k]), worst_effective_mass=float(mass[i, k]), passed=not over.any()))
+            worst_speed=float(speed[i, k]), worst_effective_mass=float(mass[i, k]), passed=not over.any(),
+            margin=h.margin))
     return tuple(reports), factor
 
 
@@ -218,5 +223,6 @@ class PFLConstraint:
 
     def settings(self) -> dict:
         s = self.spec
-        return {"contact": s.contact, "limits": s.limit_set, "mode": s.mode, "human_position_m": s.human_position,
+        return {"contact": s.contact, "limits": s.limit_set, "margin": s.margin, "mode": s.mode,
+                "human_position_m": s.human_position,
                 "solver": SOLVER, "models": {f"{h.site}/{h.region.name}": _model_summary(h) for h in self.hazards}}

@@ -50,6 +50,10 @@ class SafetySpec:
         ``"fixed"``: towards ``human_position``, and only motion towards it counts.
     human_position : sequence of 3 floats, optional
         World position [m] of the person, required by (and only used with) ``mode="fixed"``.
+    margin : float
+        Safety margin in [0, 1): every hazard is certified against ``(1 - margin)`` times both its ISO/TS
+        15066 force and pressure limits (for measurement uncertainty, tracking error, a resampled program).
+        Default 0: the standard's values.
     """
 
     sites: tuple | None = None
@@ -58,8 +62,16 @@ class SafetySpec:
     limit_set: str | None = None
     mode: str = "worst"
     human_position: tuple | None = None
+    margin: float = 0.0
 
     def __post_init__(self):
+        try:
+            margin = float(self.margin)
+        except (TypeError, ValueError):
+            raise ValueError(f"margin must be a number in [0, 1), got {self.margin!r}") from None
+        if not 0.0 <= margin < 1.0:
+            raise ValueError(f"margin must be in [0, 1) (a fraction of the ISO/TS 15066 limits), got {self.margin!r}")
+        object.__setattr__(self, "margin", margin)
         if self.contact not in CONTACTS:
             raise ValueError(f"contact must be one of {CONTACTS}, got {self.contact!r}")
         if self.limit_set is None:
@@ -97,9 +109,11 @@ class Hazard:
     human_mass : float
         ``M_h`` [kg]: Table A.3 mass for transient contact, ``inf`` when clamped.
     force_limit, pressure_limit : float
-        ISO/TS 15066 Table A.2 limits [N], [Pa].
+        The limits certified against [N], [Pa]: ISO/TS 15066 Table A.2 times ``1 - margin``.
     energy_budget : float
         ``E*`` [J]: the largest transferable energy keeping both limits (:func:`vsensor.energy_budget`).
+    margin : float
+        The spec's margin (0: the standard's values).
     """
 
     site: str
@@ -109,6 +123,7 @@ class Hazard:
     force_limit: float
     pressure_limit: float
     energy_budget: float
+    margin: float = 0.0
 
 
 def _regions(spec_value, site) -> list:
@@ -178,7 +193,8 @@ def resolve(spec: SafetySpec, robot) -> tuple[Hazard, ...]:
             else:
                 human_mass = math.inf
             contact = _contact(region, site.impactor)
-            budget = _energy_budget(contact, lim.force, lim.pressure)
-            hazards.append(Hazard(name, region, contact, human_mass, lim.force, lim.pressure, budget))
+            force, pressure = lim.force * (1.0 - spec.margin), lim.pressure * (1.0 - spec.margin)
+            budget = _energy_budget(contact, force, pressure)
+            hazards.append(Hazard(name, region, contact, human_mass, force, pressure, budget, spec.margin))
     warn_if_no_armature(robot)
     return tuple(hazards)

@@ -213,3 +213,46 @@ def test_no_module_imports_a_private_name_from_another():
         for path in sorted((ROOT / pkg).rglob("*.py")):
             bad += [f"{path.relative_to(ROOT)}:{line}: {name}" for line, name in _private_imports(path)]
     assert not bad, "private names imported across modules:\n" + "\n".join(bad)
+
+
+def test_margin_certifies_against_the_reduced_limits(robot, waypoints):
+    """margin=0.1: an independent check (brute-force worst direction, exact peak) finds every hazard at or below
+    0.9 x its ISO/TS 15066 limits, and some site at that reduced limit; slower than without a margin."""
+    spec = planner.SafetySpec(sites=SPEC.sites, body_region="forehead", contact="transient",
+                              limit_set="quasi-static", margin=0.1)
+    res = planner.retime(robot, waypoints, spec, gridpoints=GRID)
+    plain = planner.retime(robot, waypoints, SPEC, gridpoints=GRID)
+    assert res.certificate.passed and res.duration > plain.duration
+    assert res.certificate.settings["pfl"]["margin"] == 0.1
+    iso = vs.iso.limits("forehead")
+    for h in res.certificate.hazards:
+        assert h.margin == 0.1 and h.force_limit == pytest.approx(0.9 * iso.force, rel=1e-12)
+    traj = res.trajectory
+    t = _dense(traj)
+    q, qd = traj(t), traj.velocity(t)
+    worst = 0.0
+    for site in SPEC.sites:
+        axis, lam_inv, vel = site_quantities(robot, q, qd, site)
+        m, speed, _ = worst_direction_scan(axis, lam_inv, vel, HUMAN_MASS)
+        r = vs.peak(vs.regions.FOREHEAD.contact(robot.sites[site].impactor), m, HUMAN_MASS, speed)
+        ratio = np.maximum(np.asarray(r.force) / iso.force, np.asarray(r.pressure) / iso.pressure)
+        worst = max(worst, float(ratio.max()))
+    assert 0.89 < worst <= 0.9 * (1 + 1e-3)
+    for bad in (-0.1, 1.0, float("nan"), "a"):
+        with pytest.raises(ValueError, match="margin must"):
+            planner.SafetySpec(margin=bad)
+
+
+def test_cli_margin(robot, waypoints, tmp_path, capsys):
+    path = tmp_path / "path.csv"
+    np.savetxt(path, waypoints, delimiter=",")
+    cert_path = tmp_path / "t.certificate.json"
+    code = cli.main(["retime", str(path), "--sites", "A,B,C", "--contact", "transient", "--limits", "quasi-static",
+                     "--margin", "0.2", "--gridpoints", "100", "--out", str(tmp_path / "t.csv")])
+    out = capsys.readouterr().out
+    assert code == 0 and "margin: 20 %" in out
+    cert = json.loads(cert_path.read_text())
+    assert cert["settings"]["spec"]["margin"] == 0.2
+    assert all(h["margin"] == 0.2 and h["force_limit"] == pytest.approx(104.0) for h in cert["hazards"])
+    assert cli.main(["retime", str(path), "--margin", "1", "--out", str(tmp_path / "u.csv")]) == 2
+    assert "must be in [0, 1)" in capsys.readouterr().err and not (tmp_path / "u.csv").exists()

@@ -72,6 +72,13 @@ def _number_list(text, positive_only: bool):
     return out
 
 
+def _fraction(text):
+    v = _number(text, "a fraction")
+    if not 0.0 <= v < 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1), got {text!r}")
+    return v
+
+
 def positive_list(text):
     return _number_list(text, positive_only=True)
 
@@ -273,7 +280,7 @@ def load_robot(spec, site_spacing=None, armature=None, payload=None):
     return robot
 
 
-SPEC_KEYS = ("sites", "body_region", "contact", "limits", "mode", "gridpoints", "human_position")
+SPEC_KEYS = ("sites", "body_region", "contact", "limits", "margin", "mode", "gridpoints", "human_position")
 
 
 def _split(value):
@@ -333,7 +340,8 @@ def build_spec(args, robot=None):
     # SafetySpec checks the contact, limit set, mode and position; resolve the sites and body regions
     spec = planner.SafetySpec(sites=tuple(sites) if sites is not None else None, body_region=region,
                               contact=values.get("contact", "quasi-static"), limit_set=values.get("limits"),
-                              mode=values.get("mode", "worst"), human_position=tuple(hp) if hp is not None else None)
+                              mode=values.get("mode", "worst"), human_position=tuple(hp) if hp is not None else None,
+                              margin=values.get("margin", 0.0))
     if robot is not None:
         planner.resolve(spec, robot)
     return spec, grid
@@ -385,7 +393,10 @@ def _cli_message(msg):
 
 def _site_lines(cert):
     w = max([10] + [len(s) + 1 for s in cert.sites])
-    lines = [f"  {'site':<{w}} {'region':<10} {'force/limit':>11} {'pressure/limit':>14} {'worst at t [s]':>14}  ok"]
+    margin = max([h.margin for h in cert.hazards] + [0.0])
+    lines = [f"  margin: {100 * margin:g} % (ratios to {'the ISO/TS 15066 limits' if margin == 0 else f'{1 - margin:g} x the ISO/TS 15066 limits'}); "
+             f"worst body region per site"]
+    lines.append(f"  {'site':<{w}} {'region':<10} {'force/limit':>11} {'pressure/limit':>14} {'worst at t [s]':>14}  ok")
     for site, h in cert.sites.items():
         lines.append(f"  {site:<{w}} {h.body_region:<10} {_fmt_ratio(h.force_ratio):>11} "
                      f"{_fmt_ratio(h.pressure_ratio):>14} {h.worst_time:>14.3f}  {'yes' if h.passed else 'NO'}")
@@ -577,7 +588,8 @@ def cmd_retime(args):
         settings = {**result.certificate.settings, "gridpoints": grid, "output_rate_hz": args.rate,
                     "sites": [h.site for h in result.certificate.hazards],
                     "spec": {"sites": spec.sites, "body_region": spec.body_region, "contact": spec.contact,
-                             "limits": spec.limit_set, "mode": spec.mode, "human_position": spec.human_position}}
+                             "limits": spec.limit_set, "margin": spec.margin, "mode": spec.mode,
+                             "human_position": spec.human_position}}
         settings["note"] = ("hazards: exact dense check of the planned trajectory; the output is that trajectory "
                             "slowed by time_scale (>= 1, only ever safer) and sampled at output_rate_hz; "
                             "sampled_check: the written samples interpolated as vsensor check does")
@@ -734,6 +746,9 @@ def _spec_options(p):
     g.add_argument("--contact", choices=CONTACTS,
                    help="free body part with its ISO Table A.3 mass (transient) or clamped (quasi-static, default)")
     g.add_argument("--limits", choices=CONTACTS, help="ISO/TS 15066 limit set (default: same as --contact)")
+    g.add_argument("--margin", type=_fraction, metavar="FRACTION",
+                   help="safety margin in [0, 1): certify against (1 - FRACTION) x the ISO/TS 15066 force and pressure "
+                        "limits (default 0: the standard's values)")
     g.add_argument("--mode", choices=("worst", "velocity", "fixed"),
                    help="collision direction: worst (default, conservative), velocity, or fixed (needs --human-position)")
     g.add_argument("--human-position", dest="human_position", metavar="X,Y,Z",

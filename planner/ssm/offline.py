@@ -191,7 +191,7 @@ class ZoneConstraint:
     def settings(self) -> dict:
         s = self.spec
         return {"separation": self.separation.summary(), "pfl": self.pfl, "speed_tolerance": SPEED_TOLERANCE,
-                "contact": s.contact, "limits": s.limit_set, "zones": list(self.names),
+                "contact": s.contact, "limits": s.limit_set, "margin": s.margin, "zones": list(self.names),
                 "direction": "site to nearest zone point; inside a zone: whole speed, largest effective mass",
                 "solver": "vsensor.peak energy method (exact, undamped)"}
 
