@@ -851,8 +851,8 @@ def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", hu
     ``"worst"`` and ``"velocity"`` modes, which do not depend on where the robot is in the world: they
     are computed in each site's parent-joint frame, where the admissible plane is constant (from the
     LOCAL parent-joint Jacobians, :func:`local_jacobians`), so no per-site world geometry is formed.
-    About twice as fast; the planner's hot path. For ``"fixed"`` directions, or to get positions and
-    directions, use :func:`site_kinematics`.
+    About 1.3 times as fast (UR5, sites A, B, C); the planner's hot path. For ``"fixed"`` directions, or to
+    get positions and directions, use :func:`site_kinematics`.
 
     Parameters
     ----------
