@@ -43,8 +43,8 @@ def main() -> None:
           f"certified: {result.certificate.passed}")
     print(f"streamed at 500 Hz: {len(t)} samples, max |qdot| / limit = {np.max(np.abs(qd) / robot.velocity_limit):.3f}, "
           f"max |qddot| / limit = {np.max(np.abs(qdd) / robot.acceleration_limit):.3f}")
-    print("  (TOPP-RA enforces the joint limits at its grid points; between them the constant-sddot timing can "
-          "step slightly over at sharp path corners)")
+    print("  (the certificate checks the joint velocity and acceleration limits at every 1 ms tick and at least 10 "
+          "times per grid interval; the 500 Hz samples are on that trajectory)")
     print("   t [s]  " + "  ".join(f"q{j + 1} [rad]" for j in range(6)))
     for k in range(0, len(t), max(1, len(t) // 6)):
         print(f"  {t[k]:6.3f}  " + "  ".join(f"{v:8.4f}" for v in q[k]))

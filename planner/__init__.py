@@ -17,7 +17,7 @@ from .certificate import Certificate, certificate_settings
 from .constraints import MARGIN, Check, GridBound, Points, SafetyConstraint
 from .engine import (CERTIFIED, STATUS, CertificationError, RetimeResult, certify, constraints_of, dense_check,
                      retime)
-from .joint_limits import check_position_limits
+from .joint_limits import JointLimitConstraint, JointLimitReport, check_position_limits
 from .pfl import HazardReport, PFLConstraint, hazard_energy
 from .profiles import Profiles, profiles
 from .sampled import SampledOutput, certify_samples, interpolate_samples, sample_output
@@ -29,7 +29,8 @@ from .trajectory import Trajectory, as_path
 from . import ssm  # noqa: E402  (after the engine: its constraint builds on it)
 from .ipopt_reference import ReferenceResult, time_optimal_reference  # noqa: E402
 
-__all__ = ["CERTIFIED", "Certificate", "CertificationError", "Check", "GridBound", "HazardReport", "MARGIN",
+__all__ = ["CERTIFIED", "Certificate", "CertificationError", "Check", "GridBound", "HazardReport", "JointLimitConstraint",
+           "JointLimitReport", "MARGIN",
            "MAX_GRIDPOINTS", "MAX_SAMPLES", "PFLConstraint", "Points", "Profiles", "ReferenceResult", "RetimeResult", "STATUS", "SampledOutput",
            "SafetyConstraint", "SafetySpec", "SdotBound", "Trajectory", "as_path", "certificate_settings", "certify", "certify_samples",
            "check_position_limits", "constraints_of", "dense_check", "hazard_energy", "interpolate_samples", "profiles", "resolve", "retime",

@@ -22,7 +22,8 @@ class Certificate:
     entries : tuple
         One entry per checked item of every constraint, in the order of the constraints: a
         :class:`planner.HazardReport` per (site, body region) of power and force limiting, a
-        :class:`planner.ssm.ZoneReport` per (site, human zone) of speed and separation monitoring.
+        :class:`planner.ssm.ZoneReport` per (site, human zone) of speed and separation monitoring, a
+        :class:`planner.JointLimitReport` per joint limit (velocity, acceleration, torque if given).
     samples : int
         Number of time samples checked.
     settings : dict
@@ -48,6 +49,11 @@ class Certificate:
     def zones(self) -> tuple:
         """The speed-and-separation entries (:class:`planner.ssm.ZoneReport`)."""
         return self.of("ssm")
+
+    @property
+    def joint_limits(self) -> tuple:
+        """The joint velocity, acceleration (and torque) entries (:class:`planner.JointLimitReport`)."""
+        return self.of("joint_limits")
 
     @property
     def sites(self) -> dict:

@@ -55,6 +55,8 @@ class Points:
         Sample times [s]; None at the grid points.
     states : robots.JointStates
         The shared pinocchio pass at ``q``.
+    ddq : ndarray (n, nq) or None
+        Joint accelerations [rad/s^2] at samples; None at the grid points.
     """
 
     q: np.ndarray
@@ -62,6 +64,7 @@ class Points:
     gamma: np.ndarray
     time: np.ndarray | None
     states: object
+    ddq: np.ndarray | None = None
 
     @property
     def at_grid(self) -> bool:

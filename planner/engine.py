@@ -27,7 +27,7 @@ import robots
 
 from .certificate import Certificate, certificate_settings
 from .constraints import MARGIN, Points, interval_factor
-from .joint_limits import check_position_limits
+from .joint_limits import JointLimitConstraint, check_position_limits
 from .pfl import PFLConstraint
 from .sampling import MAX_SAMPLES, sample_times, too_many_samples
 from .spec import SafetySpec
@@ -119,9 +119,12 @@ class CertificationError(ValueError):
         self.result = result
 
 
-def constraints_of(robot, safety) -> tuple:
+def constraints_of(robot, safety, joint_limits: JointLimitConstraint | None = None) -> tuple:
     """The safety constraints of ``safety``: a :class:`SafetySpec` (power and force limiting of its hazards), a
-    constraint (:class:`planner.SafetyConstraint`), or a sequence of either; all for ``robot``."""
+    constraint (:class:`planner.SafetyConstraint`), or a sequence of either; all for ``robot``.
+
+    The robot's joint limits at every checked sample (:class:`planner.JointLimitConstraint`) are always one
+    of them: ``joint_limits`` if given, else the one in ``safety``, else the robot's own limits."""
     items = list(safety) if isinstance(safety, (list, tuple)) else [safety]
     if not items:
         raise ValueError("no safety constraint given: pass a planner.SafetySpec or constraints")
@@ -135,6 +138,10 @@ def constraints_of(robot, safety) -> tuple:
             raise ValueError(f"a {c.kind} constraint was built for another robot object ({c.robot.name!r}) than the "
                              f"one it is used with ({robot.name!r}): build it with the same robot")
         out.append(c)
+    if joint_limits is not None:
+        out = [c for c in out if c.kind != "joint_limits"] + [joint_limits]
+    elif not any(c.kind == "joint_limits" for c in out):
+        out.append(JointLimitConstraint(robot))
     return tuple(out)
 
 
@@ -142,7 +149,7 @@ def _joints(constraints):
     return tuple(sorted({j for c in constraints for j in c.joints}))
 
 
-def check_points(robot, constraints, t, q, qd, gamma, *, states=None, **sampling):
+def check_points(robot, constraints, t, q, qd, qdd, gamma, *, states=None, **sampling):
     """Every constraint's exact check at given timed samples: the core of every certificate.
 
     Parameters
@@ -151,8 +158,8 @@ def check_points(robot, constraints, t, q, qd, gamma, *, states=None, **sampling
     constraints : sequence of SafetyConstraint
     t : ndarray (n,)
         Sample times [s].
-    q, qd : ndarray (n, nq)
-        Joint positions [rad] and velocities [rad/s] at ``t``.
+    q, qd, qdd : ndarray (n, nq)
+        Joint positions [rad], velocities [rad/s] and accelerations [rad/s^2] at ``t``.
     gamma : ndarray (n,)
         Normalised path position (or time fraction) of each sample, reported for the worst ones.
     states : robots.JointStates, optional
@@ -168,7 +175,7 @@ def check_points(robot, constraints, t, q, qd, gamma, *, states=None, **sampling
     """
     if states is None:
         states = robots.joint_states(robot, q, _joints(constraints))
-    points = Points(q, qd, gamma, t, states)
+    points = Points(q, qd, gamma, t, states, qdd)
     checks = [c.check(points) for c in constraints]
     factor = np.max([c.factor for c in checks], axis=0)
     cert = Certificate(passed=all(c.passed for c in checks), entries=sum((c.entries for c in checks), ()),
@@ -204,17 +211,19 @@ def dense_check(robot, trajectory: Trajectory, constraints, samples_per_interval
         rest[at_grid] = False
         t = np.r_[t[at_grid], t[rest]]  # grid points first (every check is independent of the order)
         at_grid = np.arange(at_grid.size)
-    s, sd, _ = trajectory.path_state(t)
+    s, sd, sdd = trajectory.path_state(t)
     s[at_grid] = trajectory.gridpoints
     s0, s1 = trajectory.gridpoints[0], trajectory.gridpoints[-1]
     gamma = (s - s0) / (s1 - s0)
     q = trajectory.path(s)
     check_position_limits(robot, q, gamma)
-    qd = trajectory.path(s, 1) * sd[:, None]
+    dq_ds = trajectory.path(s, 1)
+    qd = dq_ds * sd[:, None]
+    qdd = trajectory.path(s, 2) * (sd * sd)[:, None] + dq_ds * sdd[:, None]
     if grid_states is not None:
         rest_states = robots.joint_states(robot, q[at_grid.size:], _joints(constraints))
         states = robots.JointStates.concatenate([grid_states, rest_states])
-    cert, factor = check_points(robot, constraints, t, q, qd, gamma, states=states,
+    cert, factor = check_points(robot, constraints, t, q, qd, qdd, gamma, states=states,
                                 samples_per_interval=samples_per_interval, rate_hz=rate,
                                 interpolation=TOPPRA_INTERPOLATION)
     interval = np.clip(np.searchsorted(trajectory.gridpoints, s, side="right") - 1, 0, trajectory.times.size - 2)
@@ -303,7 +312,8 @@ def retime(robot, waypoints, safety, *, times=None, gridpoints: int = 1000, velo
         raise too_many_samples((gridpoints - 1) * samples_per_interval + 1,
                                f"{gridpoints - 1} grid intervals x {samples_per_interval}", max_samples)
     path = as_path(waypoints, robot.nq, times)
-    constraints = constraints_of(robot, safety)
+    constraints = constraints_of(robot, safety, JointLimitConstraint(robot, velocity_limit, acceleration_limit,
+                                                                     torque_limit))
     s0, s1 = path.path_interval
     grid = np.linspace(s0, s1, gridpoints)
     gamma = (grid - s0) / (s1 - s0)

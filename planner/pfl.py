@@ -133,8 +133,18 @@ def hazard_energy(robot, hazards, q, dq, mode, human_position=None, *, states=No
             j = sites.index(hazards[k].site)
             speed[:, k] = np.maximum(normal_speed[:, j], 0.0)
             mass[:, k] = effective_mass[:, j]
-            energy[:, k] = 0.5 * vs.reduced_mass(mass[:, k], m_h) * speed[:, k] ** 2
+            energy[:, k] = _energy(speed[:, k], mass[:, k], m_h)
     return energy, speed, mass
+
+
+def _energy(speed, mass, human_mass):
+    """``1/2 mu v^2`` [J]; a blocked direction (infinite robot mass, :func:`robots.effective_mass`) has
+    ``mu = M_h`` and no speed along it."""
+    finite = np.isfinite(mass)
+    mu = np.full(mass.shape, float(human_mass))
+    if finite.any():
+        mu[finite] = vs.reduced_mass(mass[finite], human_mass)
+    return np.where(speed > 0, 0.5 * mu * speed * speed, 0.0)
 
 
 def check_samples(hazards, t, gamma, energy, speed, mass):

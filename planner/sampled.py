@@ -104,15 +104,15 @@ def certify_samples(robot, t, q, safety, *, qd=None, qdd=None, rate: float = 100
     constraints = constraints_of(robot, safety)
     spline, interp = interpolate_samples(ts, q, qd, qdd)
     tc = np.unique(np.r_[ts, np.arange(ts[0], ts[-1], 1.0 / rate), ts[-1]])
-    qc, qdc = spline(tc), spline(tc, 1)
-    if not (np.all(np.isfinite(qc)) and np.all(np.isfinite(qdc))):
+    qc, qdc, qddc = spline(tc), spline(tc, 1), spline(tc, 2)
+    if not (np.all(np.isfinite(qc)) and np.all(np.isfinite(qdc)) and np.all(np.isfinite(qddc))):
         raise ValueError("the interpolated trajectory is not finite")
     try:
         check_position_limits(robot, qc, times=tc)
     except ValueError as exc:
         raise ValueError(str(exc).replace("the path", "the trajectory")) from None
     duration = float(ts[-1] - ts[0])
-    cert, _ = check_points(robot, constraints, tc, qc, qdc, (tc - ts[0]) / duration, interpolation=interp,
+    cert, _ = check_points(robot, constraints, tc, qc, qdc, qddc, (tc - ts[0]) / duration, interpolation=interp,
                            rate_hz=rate, note="worst_gamma is the fraction of the duration (time), not of the path")
     return cert
 
@@ -140,6 +140,15 @@ class SampledOutput:
     qdd: np.ndarray
     time_scale: float
     certificate: Certificate
+
+
+def _slowdown(entry) -> float:
+    """Time-scale factor that brings a failed entry to its limit: a speed falls as 1/k, an acceleration or a
+    torque (mostly) as 1/k^2, a peak force or pressure more slowly than the speed (nonlinear tissue)."""
+    r = min(entry.ratio, 2.0)
+    if entry.kind == "joint_limits" and entry.limit != "velocity":
+        return r ** 0.5
+    return r if entry.kind == "joint_limits" else r ** 1.5
 
 
 def sample_output(robot, trajectory: Trajectory, safety, rate: float, *, max_rounds: int = 12,
@@ -185,7 +194,6 @@ def sample_output(robot, trajectory: Trajectory, safety, rate: float, *, max_rou
         cert = certify_samples(robot, t, q, constraints, qd=qd, qdd=qdd, max_samples=max_samples)
         if cert.passed:
             return SampledOutput(t, q, qd, qdd, scale, cert)
-        worst = max(e.ratio for e in cert.entries)
-        scale *= min(worst, 2.0) ** 1.5 * (1.0 + 1e-4)
+        scale *= max(_slowdown(e) for e in cert.entries if not e.passed) * (1.0 + 1e-4)
     raise ValueError(f"the trajectory sampled at {rate:g} Hz does not pass the check of its samples even slowed by "
                      f"{100 * (scale - 1):.2g} %; use a higher rate")

@@ -256,3 +256,52 @@ def test_cli_margin(robot, waypoints, tmp_path, capsys):
     assert all(h["margin"] == 0.2 and h["force_limit"] == pytest.approx(104.0) for h in cert["hazards"])
     assert cli.main(["retime", str(path), "--margin", "1", "--out", str(tmp_path / "u.csv")]) == 2
     assert "must be in [0, 1)" in capsys.readouterr().err and not (tmp_path / "u.csv").exists()
+
+
+def _pick_and_place(robot):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("planner_call", ROOT / "examples" / "planner_call.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.pick_and_place_path(robot)
+
+
+@pytest.mark.parametrize("case", ["paper", "pick-and-place", "random0", "random1", "random2"])
+def test_joint_limits_hold_at_every_millisecond(robot, waypoints, case):
+    """Finite differences of q(t) at 1 kHz (not the trajectory's own derivatives) find every joint velocity
+    within its limit (1e-6 relative) and every acceleration within 1e-3 of it; the certificate says so."""
+    wp = {"paper": waypoints, "pick-and-place": None}.get(case)
+    if case == "pick-and-place":
+        wp = _pick_and_place(robot)
+    elif wp is None:
+        wp = Q0 + np.random.default_rng(int(case[-1])).uniform(-1.0, 1.0, (5, 6))
+    res = planner.retime(robot, wp, SPEC, gridpoints=400)
+    assert res.certificate.passed and {e.limit for e in res.certificate.joint_limits} == {"velocity", "acceleration"}
+    h = 1e-3
+    t = np.arange(0.0, res.duration, h)
+    q = res.trajectory(t)
+    v = (q[2:] - q[:-2]) / (2 * h)
+    a = (q[2:] - 2 * q[1:-1] + q[:-2]) / h**2
+    assert np.max(np.abs(v) / robot.velocity_limit) <= 1 + 1e-6
+    assert np.max(np.abs(a) / robot.acceleration_limit) <= 1 + 1e-3
+    worst_a = max(e.worst_ratio for e in res.certificate.joint_limits if e.limit == "acceleration")
+    assert worst_a <= 1 + 1e-6
+    if case in ("paper", "pick-and-place"):  # there the acceleration limit is reached (the check can fail)
+        assert worst_a > 0.99
+
+
+def test_certify_flags_joint_limits_between_grid_points(robot):
+    """TOPP-RA alone (joint limits at its grid points only) overshoots the acceleration limit between them on the
+    pick-and-place path; the dense check finds it, and the retime removes it."""
+    wp = _pick_and_place(robot)
+    fast = planner.time_optimal(robot, wp, gridpoints=400)
+    cert = planner.certify(robot, fast, planner.JointLimitConstraint(robot))
+    (acc,) = [e for e in cert.joint_limits if e.limit == "acceleration"]
+    assert not cert.passed and not acc.passed and acc.worst_ratio > 1.01
+    # an independent look at the same overshoot: finite differences of that trajectory at 1 kHz
+    h = 1e-4
+    t = np.arange(0.0, fast.duration, h)
+    q = fast(t)
+    a = (q[2:] - 2 * q[1:-1] + q[:-2]) / h**2
+    assert np.max(np.abs(a) / robot.acceleration_limit) == pytest.approx(acc.worst_ratio, rel=2e-2)

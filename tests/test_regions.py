@@ -405,6 +405,7 @@ def test_added_transient_budget_below_annex_a_linear(name):
 def test_added_presets_through_the_planner(name):
     """SafetySpec(body_region=name, contact="transient") resolves to Table A.3 masses and transient limits,
     and a retime on the paper path is certified with a site at its limit."""
+    import planner
     import robots
     from planner import SafetySpec, certify, resolve, retime
 
@@ -424,8 +425,10 @@ def test_added_presets_through_the_planner(name):
     worst = max(max(r.force_ratio, r.pressure_ratio) for r in res.certificate.hazards)
     assert worst <= 1.0
     kin_cert = certify(robot, res.kinematic_trajectory, spec)
-    if kin_cert.passed:  # safety never binds: the retime is the kinematic optimum
-        assert res.duration == pytest.approx(res.kinematic_duration, rel=1e-9)
+    if all(h.passed for h in kin_cert.hazards):  # safety never binds: the retime is the joint limits' optimum
+        joint_limits_only = retime(robot, robots.cartesian_line(robot, q0, q1, n=30).q,
+                                   planner.JointLimitConstraint(robot), gridpoints=100)
+        assert res.duration == pytest.approx(joint_limits_only.duration, rel=1e-9)
     else:  # it binds: slower than kinematic, and some site touches its limit
         assert res.duration > res.kinematic_duration
         assert worst > 0.95

@@ -437,7 +437,9 @@ def test_distance_buys_speed(robot, waypoints):
     assert far.duration < near.duration
     # far away the person does not limit the motion: kinematic time optimum
     very_far = ssm.retime(robot, waypoints, SPEC, operator(8.0), gridpoints=GRID)
-    assert very_far.duration == pytest.approx(very_far.kinematic_duration, rel=1e-9)
+    joint_limits_only = planner.retime(robot, waypoints, planner.JointLimitConstraint(robot), gridpoints=GRID)
+    assert very_far.duration == pytest.approx(joint_limits_only.duration, rel=1e-9)
+    assert very_far.duration == pytest.approx(very_far.kinematic_duration, rel=1e-4)
     # SSM+PFL is never slower than SSM only (same zone, same model)
     assert _retime(robot, waypoints, 0.6, True, FAST).duration <= _retime(robot, waypoints, 0.6, False, FAST).duration
 

@@ -391,7 +391,7 @@ def write_trajectory(path, joint_names, t, q, qd, qdd):
             w = csv.writer(fh, lineterminator="\n")
             w.writerow(["t"] + [f"q_{n}" for n in names] + [f"qd_{n}" for n in names] + [f"qdd_{n}" for n in names])
             for k in range(t.size):
-                w.writerow([f"{v:.12g}" for v in np.r_[t[k], q[k], qd[k], qdd[k]]])
+                w.writerow([repr(float(v)) for v in np.r_[t[k], q[k], qd[k], qdd[k]]])  # exact: what was certified
     elif ext == ".json":
         pts = [{"positions": q[k].tolist(), "velocities": qd[k].tolist(), "accelerations": qdd[k].tolist(),
                 "effort": [], "time_from_start": ros_time(float(t[k]))} for k in range(t.size)]

@@ -400,6 +400,9 @@ def _site_lines(cert):
     for site, h in cert.sites.items():
         lines.append(f"  {site:<{w}} {h.body_region:<10} {_fmt_ratio(h.force_ratio):>11} "
                      f"{_fmt_ratio(h.pressure_ratio):>14} {h.worst_time:>14.3f}  {'yes' if h.passed else 'NO'}")
+    for e in cert.joint_limits:
+        lines.append(f"  joint {e.limit} / limit: {_fmt_ratio(e.worst_ratio)} ({e.joint} at t = {e.worst_time:.3f} s)  "
+                     f"{'yes' if e.passed else 'NO'}")
     return lines
 
 
@@ -407,7 +410,8 @@ def certificate_dict(cert, extra):
     from dataclasses import asdict
 
     return {"passed": bool(cert.passed), **extra, "samples": cert.samples,
-            "hazards": [asdict(h) for h in cert.hazards], "settings": cert.settings}
+            "hazards": [asdict(h) for h in cert.hazards], "joint_limits": [asdict(e) for e in cert.joint_limits],
+            "settings": cert.settings}
 
 
 # ---------------------------------------------------------------------------------------- commands
@@ -644,14 +648,19 @@ def cmd_check(args):
     for line in _site_lines(cert):
         print(line)
     if cert.passed:
-        print("check: PASSED (every site within the ISO/TS 15066 force and pressure limits)")
+        print("check: PASSED (every site within the ISO/TS 15066 force and pressure limits, every joint within its "
+              "velocity and acceleration limits)")
         return 0
     bad = [h for h in cert.hazards if not h.passed]
-    w = max(bad, key=lambda h: max(h.force_ratio, h.pressure_ratio))
-    what = "force" if w.force_ratio >= w.pressure_ratio else "pressure"
-    print(f"check: FAILED: site {w.site!r} on {w.body_region} reaches {_fmt_ratio(max(w.force_ratio, w.pressure_ratio))}"
-          f" x its {what} limit at t = {w.worst_time:.3f} s (normal speed {w.worst_speed * 1e3:.0f} mm/s, "
-          f"effective mass {w.worst_effective_mass:.3g} kg)")
+    if bad:
+        w = max(bad, key=lambda h: max(h.force_ratio, h.pressure_ratio))
+        what = "force" if w.force_ratio >= w.pressure_ratio else "pressure"
+        print(f"check: FAILED: site {w.site!r} on {w.body_region} reaches "
+              f"{_fmt_ratio(max(w.force_ratio, w.pressure_ratio))} x its {what} limit at t = {w.worst_time:.3f} s "
+              f"(normal speed {w.worst_speed * 1e3:.0f} mm/s, effective mass {w.worst_effective_mass:.3g} kg)")
+    for e in cert.joint_limits:
+        if not e.passed:
+            print(f"check: FAILED: {e.summary()}")
     return 1
 
 
