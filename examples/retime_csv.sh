@@ -6,8 +6,8 @@
 # 1. writes a UR5 joint path (tool on a straight line, the paper's postures) to OUT_DIR/path.csv,
 #    one column per joint with a header row, no time column;
 # 2. `vsensor retime` times it safely for the forehead (free contact, quasi-static limits) and writes the
-#    trajectory sampled at 500 Hz (CSV) and as ROS trajectory_msgs/JointTrajectory JSON, plus the
-#    certificate;
+#    trajectory sampled at 500 Hz (CSV) and as ROS trajectory_msgs/JointTrajectory JSON, each with its own
+#    certificate (trajectory.csv.certificate.json, trajectory.json.certificate.json);
 # 3. `vsensor check` re-certifies the CSV it wrote, independently of the planner: exit 0 = passed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,4 +30,5 @@ spec=(--robot ur5 --sites A,B,C --body-region forehead --contact transient --lim
 "$bin/vsensor" retime "$out/path.csv" "${spec[@]}" --rate 500 --out "$out/trajectory.csv"
 "$bin/vsensor" retime "$out/path.csv" "${spec[@]}" --out "$out/trajectory.json"
 "$bin/vsensor" check "$out/trajectory.csv" "${spec[@]}"
-echo "wrote $out/trajectory.csv, $out/trajectory.json and their certificates"
+"$bin/vsensor" check "$out/trajectory.json" "${spec[@]}"
+echo "wrote $out/trajectory.csv and $out/trajectory.json, each with its certificate (.certificate.json)"

@@ -148,7 +148,7 @@ def test_retime_outputs(work, retimed):
         assert "kinematic-only duration" in p.stdout and "cycle-time loss" in p.stdout
         assert "PASSED" in p.stdout
     # CSV: t, q..., qd..., qdd... at 500 Hz; duration as in the certificate; ends on the path ends
-    cert = strict_json(d / "traj.certificate.json")
+    cert = strict_json(d / "traj.csv.certificate.json")
     assert cert["passed"] is True
     head, data = read_csv(d / "traj.csv")
     assert head == ["t"] + [f"q_{n}" for n in work.names] + [f"qd_{n}" for n in work.names] \
@@ -219,7 +219,7 @@ def test_retime_spec_file_and_report(work, monkeypatch, capsys):
     robot, result, spec, out_dir = calls[0]
     assert spec == planner.SafetySpec(sites=("C",), contact="transient", limit_set="quasi-static", mode="velocity")
     assert isinstance(result, planner.RetimeResult) and out_dir == str(d / "rep") and os.path.isdir(out_dir)
-    cert = strict_json(d / "s.certificate.json")
+    cert = strict_json(d / "s.json.certificate.json")
     assert [h["site"] for h in cert["hazards"]] == ["C"] and cert["settings"]["gridpoints"] == 100
     assert cert["settings"]["mode"] == "velocity"
     # `report` command; and a clear error when the figure module is missing
@@ -231,6 +231,12 @@ def test_retime_spec_file_and_report(work, monkeypatch, capsys):
     assert "vsensor_cli.report" in capsys.readouterr().err
     assert cli.main(["retime", str(d / "path.csv"), "--out", str(d / "r3.csv"), "--report", str(d / "rep3")]) == 2
     assert not (d / "r3.csv").exists()
+    # a report folder that cannot be made is refused before any work or any file
+    capsys.readouterr()
+    assert cli.main(["retime", str(d / "path.csv"), "--out", str(d / "r4.csv"), "--report",
+                     str(d / "nodir" / "sub")]) == 2
+    assert "parent folder does not exist" in capsys.readouterr().err
+    assert not (d / "r4.csv").exists() and not (d / "r4.csv.certificate.json").exists()
 
 
 def test_urdf_robot_with_sampled_sites(work, capsys):
@@ -241,7 +247,7 @@ def test_urdf_robot_with_sampled_sites(work, capsys):
                      "--gridpoints", "100", "--out", str(d / "two_t.csv")]) == 0
     out = capsys.readouterr().out
     assert "link2@150mm" in out and "PASSED" in out
-    assert strict_json(d / "two_t.certificate.json")["settings"]["armature_kg_m2"] == [0.01, 0.01]
+    assert strict_json(d / "two_t.csv.certificate.json")["settings"]["armature_kg_m2"] == [0.01, 0.01]
     head, data = read_csv(d / "two_t.csv")
     assert head[:3] == ["t", "q_j1", "q_j2"]
     assert np.allclose(data[0, 1:3], [0.0, 0.5]) and np.allclose(data[-1, 1:3], [1.0, 1.0])
@@ -253,13 +259,13 @@ def test_urdf_robot_with_sampled_sites(work, capsys):
     assert cli.main(["retime", path, "--robot", urdf, "--armature", "0.01", "--site-spacing", "0.1",
                      "--gridpoints", "100", "--rate", "100", "--out", str(d / "two_100.json")]) == 0
     capsys.readouterr()
-    cert = strict_json(d / "two_100.certificate.json")
+    cert = strict_json(d / "two_100.json.certificate.json")
     ros = strict_json(d / "two_100.json")
     end = ros["points"][-1]["time_from_start"]
     assert end["sec"] + 1e-9 * end["nanosec"] == pytest.approx(cert["duration_s"], abs=2e-9)
     assert cert["time_scale"] >= 1.0
     assert cert["duration_s"] == pytest.approx(cert["planned_duration_s"] * cert["time_scale"], rel=1e-12)
-    assert cert["passed"] and cert["sampled_check"]["passed"]
+    assert cert["passed"] and cert["planned"]["passed"] and "quintic" in cert["settings"]["interpolation"]
     assert cli.main(["check", str(d / "two_100.json"), "--robot", urdf, "--armature", "0.01",
                      "--site-spacing", "0.1"]) == 0
     assert cli.main(["check", str(d / "two_t.csv"), "--robot", "ur5"]) == 2
@@ -281,7 +287,7 @@ def test_urdf_needs_armature(work, capsys):
     err = capsys.readouterr().err
     warning = [ln for ln in err.splitlines() if ln.startswith("vsensor: warning:")]
     assert len(warning) == 1 and "armature zero" in warning[0] and "not conservative" in warning[0]
-    assert strict_json(d / "b.certificate.json")["settings"]["armature_kg_m2"] == [0.0, 0.0]
+    assert strict_json(d / "b.csv.certificate.json")["settings"]["armature_kg_m2"] == [0.0, 0.0]
     assert cli.main(argv + ["--armature", "0.1,0.2,0.3", "--out", str(d / "c.csv")]) == 2
     assert "1 or 2 values" in capsys.readouterr().err and not (d / "c.csv").exists()
     # a built-in robot keeps its estimate unless told otherwise, and then uses the value given
@@ -304,7 +310,7 @@ def test_payload_options(work, capsys):
     assert cli.main(base + ["--payload", "3", "--payload-com", "0,0,0.05", "--payload-radius", "0.1",
                             "--out", str(d / "p3.csv")]) == 0
     assert "+ 3 kg payload" in capsys.readouterr().out
-    c0, c3 = strict_json(d / "p0.certificate.json"), strict_json(d / "p3.certificate.json")
+    c0, c3 = strict_json(d / "p0.csv.certificate.json"), strict_json(d / "p3.csv.certificate.json")
     assert c3["settings"]["robot"].endswith("+ 3 kg payload") and c3["duration_s"] > c0["duration_s"]
     args = cli.build_parser().parse_args(["check", "x.csv", "--payload", "3", "--payload-com", "0,0,0.05",
                                           "--payload-radius", "0.1"])
@@ -456,4 +462,4 @@ def test_output_that_would_need_too_many_samples_is_refused(work, capsys, monkey
     assert cli.main(["retime", str(d / "path.csv"), "--gridpoints", "50", "--out", str(d / "many.csv")]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "more than 100; use a lower --rate" in err
-    assert not (d / "many.csv").exists() and not (d / "many.certificate.json").exists()
+    assert not (d / "many.csv").exists() and not (d / "many.csv.certificate.json").exists()

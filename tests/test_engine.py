@@ -246,7 +246,7 @@ def test_margin_certifies_against_the_reduced_limits(robot, waypoints):
 def test_cli_margin(robot, waypoints, tmp_path, capsys):
     path = tmp_path / "path.csv"
     np.savetxt(path, waypoints, delimiter=",")
-    cert_path = tmp_path / "t.certificate.json"
+    cert_path = tmp_path / "t.csv.certificate.json"
     code = cli.main(["retime", str(path), "--sites", "A,B,C", "--contact", "transient", "--limits", "quasi-static",
                      "--margin", "0.2", "--gridpoints", "100", "--out", str(tmp_path / "t.csv")])
     out = capsys.readouterr().out

@@ -56,8 +56,12 @@ def test_retime_csv_shell_example(tmp_path):
                           capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     assert "check: PASSED" in proc.stdout
-    cert = json.loads((tmp_path / "trajectory.certificate.json").read_text())
-    assert cert["passed"] is True
+    assert proc.stdout.count("check: PASSED") == 2  # both written files pass vsensor check
+    # one certificate per written file, each naming its own output and interpolation
+    for name, rate in (("trajectory.csv", 500.0), ("trajectory.json", 500.0)):
+        cert = json.loads((tmp_path / f"{name}.certificate.json").read_text())
+        assert cert["passed"] is True and cert["output"] == str((tmp_path / name).resolve())
+        assert cert["settings"]["output_rate_hz"] == rate and "quintic" in cert["settings"]["interpolation"]
     traj = json.loads((tmp_path / "trajectory.json").read_text())
     assert len(traj["joint_names"]) == 6 and len(traj["points"]) > 100
     last = traj["points"][-1]["time_from_start"]

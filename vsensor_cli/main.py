@@ -360,10 +360,17 @@ def load_report_writer():
     return fn
 
 
-def run_report(fn, robot, result, spec, out_dir):
+def check_report_dir(out_dir):
+    """Refuse a report folder that cannot be created, before any work is done or any file written."""
     parent = os.path.dirname(os.path.abspath(out_dir))
     if not os.path.isdir(parent):
         raise CliError(f"report folder {out_dir!r}: its parent folder does not exist")
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        raise CliError(f"report folder {out_dir!r} is a file, not a folder")
+
+
+def run_report(fn, robot, result, spec, out_dir):
+    check_report_dir(out_dir)
     os.makedirs(out_dir, exist_ok=True)
     with progress(f"writing figures to {out_dir}"):
         try:
@@ -572,43 +579,47 @@ def cmd_retime(args):
         raise CliError(f"--out {args.out!r}: unknown trajectory format; use a .csv or .json file name")
     cert_path = args.certificate
     if cert_path is None and args.out:
-        cert_path = os.path.splitext(args.out)[0] + ".certificate.json"
+        cert_path = args.out + ".certificate.json"  # one per written file, named after it
     for p in (args.out, cert_path):
         check_writable(p)
+    if args.report:
+        check_report_dir(args.report)
     writer = load_report_writer() if args.report else None
     robot, spec, grid, samples, result = _retime(args)
     import planner
 
     out = planner.sample_output(robot, result.trajectory, result.constraints, args.rate, max_samples=planner.MAX_SAMPLES)
-    (t, q, qd, qdd), scale, sampled = (out.t, out.q, out.qd, out.qdd), out.time_scale, out.certificate
+    t, scale, sampled = out.t, out.time_scale, out.certificate
     if args.out:
-        write_trajectory(args.out, robot.joint_names, t, q, qd, qdd)
+        write_trajectory(args.out, robot.joint_names, t, out.q, out.qd, out.qdd)
     if cert_path:
+        # the certificate of what is written: its samples, interpolated as stated, checked densely; the planned
+        # (TOPP-RA) trajectory's own certificate is kept under "planned"
         duration = float(t[-1])
         extra = {"duration_s": duration, "kinematic_duration_s": result.kinematic_duration,
                  "cycle_time_loss": duration / result.kinematic_duration - 1.0,
                  "planned_duration_s": result.duration, "time_scale": scale, "iterations": result.iterations,
                  "input": os.path.abspath(args.path), "output": os.path.abspath(args.out) if args.out else None}
-        settings = {**result.certificate.settings, "gridpoints": grid, "output_rate_hz": args.rate,
-                    "sites": [h.site for h in result.certificate.hazards],
-                    "spec": {"sites": spec.sites, "body_region": spec.body_region, "contact": spec.contact,
-                             "limits": spec.limit_set, "margin": spec.margin, "mode": spec.mode,
-                             "human_position": spec.human_position}}
-        settings["note"] = ("hazards: exact dense check of the planned trajectory; the output is that trajectory "
-                            "slowed by time_scale (>= 1, only ever safer) and sampled at output_rate_hz; "
-                            "sampled_check: the written samples interpolated as vsensor check does")
-        cd = certificate_dict(result.certificate, extra)
-        cd["settings"] = settings
-        cd["sampled_check"] = certificate_dict(sampled, {})
+        cd = certificate_dict(sampled, extra)
+        cd["settings"] = {**sampled.settings, "gridpoints": grid, "output_rate_hz": args.rate,
+                          "spec": {"sites": spec.sites, "body_region": spec.body_region, "contact": spec.contact,
+                                   "limits": spec.limit_set, "margin": spec.margin, "mode": spec.mode,
+                                   "human_position": spec.human_position},
+                          "note": "the written samples (the planned trajectory slowed by time_scale >= 1, only ever "
+                                  "safer, sampled at output_rate_hz), interpolated as settings.interpolation says "
+                                  "and checked at every stamp and 1 ms tick; planned: the TOPP-RA trajectory's own "
+                                  "dense check"}
+        cd["planned"] = certificate_dict(result.certificate, {"duration_s": result.duration})
         write_json(cert_path, cd)
     _print_summary(result, robot)
-    w = max(max(h.force_ratio, h.pressure_ratio) for h in sampled.hazards)
-    print(f"sampled check at {args.rate:g} Hz (as vsensor check sees the output): PASSED, worst ratio {_fmt_ratio(w)}"
+    w = max(e.ratio for e in sampled.entries)
+    print(f"written samples at {args.rate:g} Hz, checked as {sampled.settings['interpolation']} (as vsensor check "
+          f"interpolates them): PASSED, worst ratio {_fmt_ratio(w)}"
           + (f"; output slowed by {100 * (scale - 1):.3f} % ({t[-1]:.3f} s) to pass it" if scale > 1 else ""))
     if args.out:
         print(f"wrote {args.out} ({t.size} samples at {args.rate:g} Hz)")
     if cert_path:
-        print(f"wrote {cert_path}")
+        print(f"wrote {cert_path} (its certificate)")
     if writer is not None:
         files = run_report(writer, robot, result, spec, args.report)
         print(f"wrote figures to {args.report}" + (f": {', '.join(map(os.path.basename, files))}" if files else ""))
@@ -616,6 +627,7 @@ def cmd_retime(args):
 
 
 def cmd_report(args):
+    check_report_dir(args.out_dir)
     writer = load_report_writer()
     robot, spec, grid, samples, result = _retime(args)
     _print_summary(result, robot)
@@ -644,7 +656,7 @@ def cmd_check(args):
         write_json(args.certificate, certificate_dict(cert, {"duration_s": duration,
                                                              "input": os.path.abspath(args.path)}))
     print(f"robot: {robot.name}; trajectory {args.path}: {duration:.3f} s, {len(samples.q)} samples, "
-          f"checked at {cert.samples} times")
+          f"checked at {cert.samples} times, interpolated as {cert.settings['interpolation']}")
     for line in _site_lines(cert):
         print(line)
     if cert.passed:
