@@ -531,6 +531,24 @@ def test_cli_replay(replay_files, robot, capsys):
     assert os.path.getsize(out / "override.png") > 1000
 
 
+def test_cli_replay_not_finished_exits_1(replay_files, robot, tmp_path, capsys):
+    """A person standing next to the path for good, SSM only: the override stops the robot, the replay ends at
+    its stated cut-off, says NOT finished and exits 1."""
+    d, traj = replay_files
+    human = tmp_path / "stay.csv"
+    human.write_text("t,x,y,z\n0.0,-0.3,-0.8,0.6\n")
+    code = cli.main(["replay", str(d / "traj.csv"), str(human), *PAPER, "--ssm-only", "--rate", "100",
+                     "--out-dir", str(tmp_path / "out")])
+    out = capsys.readouterr().out
+    assert code == 1 and "NOT finished" in out
+    T = traj.duration
+    cutoff = float(out.split("the cut-off: ")[1].split(" s")[0])
+    assert cutoff == pytest.approx(max(T, 0.0) + 5 * T, rel=1e-3)
+    t, q, qd, _ = traj.sample(50)
+    run = ssm.replay(robot, t, q, [0.0], [[[-0.3, -0.8, 0.6]]], SPEC, qd=qd, pfl=False, rate=100.0)
+    assert not run.finished and run.t[-1] >= run.time_limit - 0.01 and run.override.min() == 0.0
+
+
 @pytest.mark.parametrize("content,message", [
     ("t,x,y,z\n0,0,0,1\n0.1,0,nan,1\n", "not a finite number"),
     ("t,x,y,z\n0,0,0,1\n0.1,0,0,1\n0.1,0,0,1\n", "strictly increasing"),

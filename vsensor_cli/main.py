@@ -751,9 +751,10 @@ def cmd_replay(args):
         print(f"replayed trajectory finished after {t[-1]:.3f} s")
     else:
         print(f"replayed trajectory NOT finished: at {tau[-1] - samples.t[0]:.3f} s of "
-              f"{samples.t[-1] - samples.t[0]:.3f} s when the replay ended at {t[-1]:.3f} s")
+              f"{samples.t[-1] - samples.t[0]:.3f} s when the replay ended at {t[-1]:.3f} s (the cut-off: "
+              f"{run.time_limit:.3f} s)")
     print(f"wrote {csv_path} and {png_path}")
-    return 0
+    return 0 if finished else 1
 
 
 # ------------------------------------------------------------------------------------------ parser
@@ -849,7 +850,7 @@ def build_parser():
     sp.add_argument("--out", metavar="FILE", help="trajectory: .csv (t, q, qd, qdd) or .json (ROS JointTrajectory)")
     sp.add_argument("--rate", type=rate_hz, default=500.0, metavar="HZ", help="output sample rate [Hz] (default 500)")
     sp.add_argument("--certificate", metavar="FILE.json",
-                    help="certificate (default: <out stem>.certificate.json next to --out)")
+                    help="certificate (default: <out>.certificate.json next to --out, one per written file)")
     sp.add_argument("--report", metavar="DIR", help="also write figures into DIR (vsensor_cli.report)")
     sp.set_defaults(func=cmd_retime)
 
@@ -876,7 +877,11 @@ def build_parser():
                         description="Play a timed trajectory through a scaled-trajectory controller whose speed "
                                     "override keeps every site within the speed-and-separation limit (ISO/TS 15066 "
                                     "clause 5.5.4, combined with PFL) of a recorded human-point track; writes "
-                                    "override.csv (t, tau, override) and override.png.")
+                                    "override.csv (t, tau, override) and override.png. Before the track's first "
+                                    "frame the person is taken as at that frame, after its last frame as staying "
+                                    "there; the replay stops at max(T, last frame time) + 5 T of wall time (T the "
+                                    "nominal duration). Exit 0 when the trajectory finished, 1 when it did not "
+                                    "within that time, 2 bad input.")
     sp.add_argument("path", metavar="TRAJ", help="timed trajectory: CSV with a t/time column [s] (optional qd_ "
                                                  "columns) or JSON with time_from_start")
     sp.add_argument("human", metavar="HUMAN.csv", help="human-point track: one row per frame, t [s] then x,y,z [m] "
