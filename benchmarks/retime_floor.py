@@ -77,7 +77,7 @@ def main(argv=None) -> None:
     q_rest = traj.path(s[rest])
     q_all = np.ascontiguousarray(np.vstack([q_grid, q_rest]))
     n_cfg = q_all.shape[0]
-    (pfl,) = res.constraints
+    (pfl,) = [c for c in res.constraints if c.kind == "pfl"]
     joints = pfl.joints
     grid_states = robots.joint_states(robot, q_grid, joints)
     gamma = np.linspace(0.0, 1.0, n)
