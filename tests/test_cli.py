@@ -463,3 +463,33 @@ def test_output_that_would_need_too_many_samples_is_refused(work, capsys, monkey
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "more than 100; use a lower --rate" in err
     assert not (d / "many.csv").exists() and not (d / "many.csv.certificate.json").exists()
+
+
+def test_limits_skips_regions_without_the_limit_set(capsys):
+    """Transient limits: the skull/forehead and the face have none; they are skipped with a note, not an error."""
+    assert cli.main(["limits", "--contact", "transient", "--masses", "5"]) == 0
+    cap = capsys.readouterr()
+    assert "note: skipped" in cap.err and "forehead" in cap.err
+    regions = {line.split(",")[0] for line in cap.out.strip().splitlines()[1:]}
+    assert "forehead" not in regions and "hand" in regions
+    assert cli.main(["limits", "--contact", "transient", "--body-region", "forehead", "--masses", "5"]) == 2
+    assert "--limits quasi-static" in capsys.readouterr().err
+
+
+def test_ros_yaml_trajectory_is_read(work, retimed, tmp_path, capsys):
+    """A ROS JointTrajectory as YAML (as `ros2 topic echo` prints it) is read like its JSON form."""
+    import yaml
+
+    ros = strict_json(work.dir / "traj.json")
+    y = tmp_path / "traj.yaml"
+    y.write_text(yaml.safe_dump(ros))
+    assert cli.main(["check", str(y), *PAPER]) == 0
+    out_yaml = capsys.readouterr().out
+    assert cli.main(["check", str(work.dir / "traj.json"), *PAPER]) == 0
+    out_json = capsys.readouterr().out
+    strip = lambda s: [line for line in s.splitlines() if "trajectory" not in line]
+    assert strip(out_yaml) == strip(out_json)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("joint_names: [a, b\n")
+    assert cli.main(["check", str(bad), *PAPER]) == 2
+    assert "not valid YAML" in capsys.readouterr().err

@@ -85,12 +85,25 @@ def _read_text(path, kind: str) -> tuple[str, str]:
 
 
 def read_samples(path) -> Samples:
-    """Read a joint path / trajectory file (CSV or JSON, by extension; else sniffed from the content)."""
+    """Read a joint path / trajectory file (CSV, JSON or YAML by extension; else CSV or JSON sniffed from the
+    content). JSON and YAML hold ``positions`` rows or ROS ``trajectory_msgs/JointTrajectory`` fields
+    (``joint_names``, ``points`` with ``positions``, ``velocities``, ``accelerations``, ``time_from_start``)."""
     path, text = _read_text(path, "path")
     if not text.strip():
         raise ValueError(f"{path}: the file is empty")
     ext = os.path.splitext(path)[1].lower()
-    if ext == ".json" or (ext != ".csv" and text.lstrip()[:1] in "[{"):
+    if ext in (".yaml", ".yml"):  # e.g. a ROS JointTrajectory as `ros2 topic echo` prints it: the JSON fields
+        import yaml
+
+        try:
+            docs = [d for d in yaml.safe_load_all(text) if d is not None]
+        except yaml.YAMLError as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise ValueError(f"{path}: not valid YAML ({first})") from None
+        if len(docs) != 1:
+            raise ValueError(f"{path}: expected one YAML document (one trajectory), got {len(docs)}")
+        samples = _from_json(path, docs[0])
+    elif ext == ".json" or (ext != ".csv" and text.lstrip()[:1] in "[{"):
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:

@@ -487,8 +487,19 @@ def cmd_limits(args):
     check_writable(args.out)
     check_writable(args.plot)
     rows, curves = [], []
+    usable = []
     for region in regions:
-        lim = region_limits(region, limit_set)
+        try:
+            usable.append((region, region.limits(limit_set)))
+        except ValueError:
+            pass
+    skipped = [r.name for r in regions if all(r is not u for u, _ in usable)]
+    if not usable:
+        region_limits(regions[0], limit_set)  # raises with the reason and the hint
+    if skipped:
+        sys.stderr.write(f"{PROG}: note: skipped {', '.join(skipped)}: no {limit_set} limits in ISO/TS 15066 Table A.2 "
+                         f"(use --limits quasi-static for {'it' if len(skipped) == 1 else 'them'})\n")
+    for region, lim in usable:
         m_h = human_mass_of(region, args.contact)
         for text, imp in imps:
             contact = region.contact(imp)
