@@ -813,7 +813,8 @@ def build_parser():
 
     sp = sub.add_parser("peak", parents=[common], help="peak force/pressure of one hypothetical collision",
                         description="Peak force, pressure and penetration of one collision and the ratio to the "
-                                    "ISO/TS 15066 limit.")
+                                    "ISO/TS 15066 limit. A query: it exits 0 whatever the verdict it prints "
+                                    "(vsensor check has a pass/fail exit status); 2 on bad input.")
     sp.add_argument("--body-region", dest="body_region", default="forehead", metavar="NAME",
                     help="body-region preset (default forehead)")
     sp.add_argument("--robot-mass", dest="robot_mass", type=positive, required=True, metavar="KG",
