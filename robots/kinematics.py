@@ -265,7 +265,7 @@ def _upper(nv: int):
     return iu, ju
 
 
-def joint_states(robot: Robot, q, joints=None) -> JointStates:
+def joint_states(robot: Robot, q, joints=None, *, known=None) -> JointStates:
     """One pinocchio pass per configuration: M^-1, the world-frame joint Jacobian and joint placements.
 
     Per configuration one ``pinocchio.computeMinverse``, whose first forward pass (pinocchio
@@ -282,19 +282,65 @@ def joint_states(robot: Robot, q, joints=None) -> JointStates:
     joints : sequence of int, optional
         Pinocchio joint ids whose placements to keep (:func:`site_joints` gives those a site list needs);
         default every joint of the model except the universe (0).
+    known : JointStates, optional
+        The pass already made at the first ``K = len(known)`` rows of ``q``, for the same robot and the
+        same ``joints`` (``known.q`` must equal ``q[:K]`` exactly, ``K <= N``): its rows are copied into
+        the result and only ``q[K:]`` gets the pinocchio pass, so that extending a pass to more
+        configurations needs no :meth:`JointStates.concatenate` (one result array each, no second
+        copy). The result is the same, bit for bit, as computing every row.
 
     Returns
     -------
     JointStates
         N = len(q) rows (1 for a single configuration). Uses ``robot.data`` (not thread-safe per robot).
+
+    Raises
+    ------
+    ValueError
+        For bad ``q`` or ``joints``; if ``known`` is not a JointStates of ``joints`` at the first rows
+        of ``q`` (other joints, more rows than ``q``, shapes of another robot, other configurations).
     """
     q = np.array(_checks.configurations(robot, q, "q"))
     joints = _joint_ids(robot, joints)
-    model, data = robot.model, robot.data
-    n, nv = q.shape[0], model.nv
+    n, nv = q.shape[0], robot.model.nv
+    m = 0 if known is None else _known_rows(robot, known, q, joints)
     Minv = np.empty((n, nv, nv))
     J = np.empty((n, 6, nv))
     H = np.empty((n, len(joints), 4, 4))
+    if m:
+        Minv[:m], J[:m], H[:m] = known.inverse_mass_matrix, known.jacobian, known.placement
+    if m < n:
+        _pinocchio_pass(robot, q[m:], joints, Minv[m:], J[m:], H[m:])
+    return JointStates(q=q, joints=joints, inverse_mass_matrix=Minv, jacobian=J, placement=H)
+
+
+def _known_rows(robot: Robot, known, q: np.ndarray, joints: tuple) -> int:
+    """Number of rows of ``q`` that ``known`` (``joint_states(known=)``) holds, after checking it."""
+    if not isinstance(known, JointStates):
+        raise ValueError(f"known must be a robots.JointStates (from robots.joint_states), got {type(known).__name__}")
+    if known.joints != joints:
+        raise ValueError(f"known holds the placements of joints {known.joints}, not of the joints {joints} asked for")
+    m, n, nv = len(known), q.shape[0], robot.model.nv
+    if m > n:
+        raise ValueError(f"known has {m} configurations, more than the {n} of q")
+    shapes = {"q": (m, robot.model.nq), "inverse_mass_matrix": (m, nv, nv), "jacobian": (m, 6, nv),
+              "placement": (m, len(joints), 4, 4)}
+    for name, shape in shapes.items():
+        got = getattr(known, name).shape
+        if got != shape:
+            raise ValueError(f"known.{name} has shape {got}, expected {shape} for robot {robot.name!r} (nv = {nv})")
+    if not np.array_equal(known.q, q[:m]):
+        bad = int(np.argwhere(np.any(known.q != q[:m], axis=1))[0, 0])
+        raise ValueError(f"known was computed at other configurations than the first {m} rows of q (first at row "
+                         f"{bad}: {known.q[bad].tolist()} vs {q[bad].tolist()})")
+    return m
+
+
+def _pinocchio_pass(robot: Robot, q: np.ndarray, joints: tuple, Minv: np.ndarray, J: np.ndarray, H: np.ndarray):
+    """The pass of :func:`joint_states` at ``q`` (n, nq), into ``Minv`` (n, nv, nv), ``J`` (n, 6, nv) and
+    ``H`` (n, len(joints), 4, 4)."""
+    model, data = robot.model, robot.data
+    n, nv = q.shape[0], model.nv
     H[:, :, 3] = (0.0, 0.0, 0.0, 1.0)
     minv = pin.computeMinverse
     views = _live_views(robot) if joints else None
@@ -322,7 +368,6 @@ def joint_states(robot: Robot, q, joints=None) -> JointStates:
                 H[k, i] = oMi[j].homogeneous
     iu, ju = _upper(nv)
     Minv[:, ju, iu] = Minv[:, iu, ju]  # computeMinverse fills the upper triangle only
-    return JointStates(q=q, joints=joints, inverse_mass_matrix=Minv, jacobian=J, placement=H)
 
 
 def _local_jacobians(states: JointStates, idx: tuple, masks: np.ndarray) -> np.ndarray:
@@ -444,42 +489,60 @@ class SiteLayout:
     mask: np.ndarray
 
     @cached_property
-    def _energy_groups(self) -> tuple:
-        """Constant row blocks of :func:`site_energy`: per group of sites with a k-dimensional admissible
-        plane (k = 2 for cylinder and edge sites, 3 for spheres), the group's site columns (ordered by
-        parent joint) and, per parent joint slot, the block of those sites it carries with the rows that
-        turn the joint's LOCAL spatial Jacobian (6 x nv) into site quantities in the parent joint frame:
-        ``[e^T, (p x e)^T]`` for the plane basis vectors ``e`` (the point velocity ``v = lin + ang x p``
-        projected on ``e``), then, for cylinder sites, the same for the link axis."""
+    def _energy_plan(self) -> tuple:
+        """Constants of :func:`site_energy`: ``(groups, joints, n_dofs)``.
+
+        ``groups``: per kind of site, ``(k, cols)``: the dimension k of the admissible plane (2 for
+        cylinder and edge sites, 3 for spheres) and the kind's site indices, ordered by parent joint so
+        that the sites of each joint are one run. ``joints``: per parent joint slot carrying sites,
+        ``(slot, U, n_rows, dofs, blocks)``. A row is a unit vector ``e`` of a site (its plane basis,
+        then, for cylinders, its link axis) at the site point ``p``, both in the joint frame; ``U`` (2, 1,
+        n_rows, 6) holds ``[e, 0]`` and ``[p x e, e]``, which applied to ``[R, [t]x R]`` (the joint
+        placement ``(R, t)``) give the world row ``[e_w, p_w x e_w]`` (``e_w = R e``, ``p_w = R p + t``):
+        the one that turns pinocchio's world spatial Jacobian (at the world origin) into ``e_w .`` the
+        velocity of the site point. Rows are ordered per block of one kind's sites on the joint,
+        quantity-major (all first basis vectors, all second, ..., then the axes); ``blocks`` are ``(group,
+        k, s0, s1, r0, r1)``: sites ``s0:s1`` of the group, rows ``r0:r1``. ``dofs``: the joint's
+        supporting dofs (a slice if one run). ``n_dofs``: one past the last dof moving any site.
+        """
         cylinder = np.any(self.axis != 0, axis=1)
         groups = []
-        for k in (2, 3):
-            # the group's sites, ordered by parent joint so that each joint's rows form one block
-            cols = sorted(np.flatnonzero(cylinder == (k == 2)).tolist(), key=lambda i: (self.slot[i], i))
-            if not cols:
-                continue
-            blocks, start = [], 0
-            for slot in range(len(self.joints)):
-                mine = [i for i in cols if self.slot[i] == slot]
-                if not mine:
+        for k, kind in ((2, cylinder), (3, ~cylinder)):
+            cols = sorted(np.flatnonzero(kind).tolist(), key=lambda i: (self.slot[i], i))
+            if cols:
+                cols = np.array(cols)
+                cols.flags.writeable = False
+                groups.append((k, cols))
+        joints = []
+        for slot in range(len(self.joints)):
+            vectors, blocks = [], []
+            for g, (k, cols) in enumerate(groups):
+                mine = np.flatnonzero(self.slot[cols] == slot)  # one run (cols ordered by joint)
+                if not mine.size:
                     continue
-                plane, along = [], []
-                for i in mine:
-                    p, a = self.point[i], self.axis[i]
-                    if k == 2:
-                        E = _plane_basis(a[None])[0].T  # (2,3) rows e1, e2
-                        along.append(np.r_[a, np.cross(p, a)])
-                    else:
-                        E = np.eye(3)
-                    plane.extend(np.c_[E, np.cross(p, E)])
-                rows = np.array(plane + along)  # (n k + n_axis, 6): plane rows first
-                rows.flags.writeable = False
-                blocks.append((slot, start, start + len(mine), rows))
-                start += len(mine)
-            cols = np.array(cols)
-            cols.flags.writeable = False
-            groups.append((cols, k, tuple(blocks)))
-        return tuple(groups)
+                s0, s1 = int(mine[0]), int(mine[-1]) + 1
+                sites = cols[s0:s1]
+                bases = [_plane_basis(self.axis[i][None])[0] if k == 2 else np.eye(3) for i in sites]  # (3, k)
+                r0 = len(vectors)
+                vectors += [(self.point[i], E[:, c]) for c in range(k) for i, E in zip(sites, bases)]
+                if k == 2:
+                    vectors += [(self.point[i], self.axis[i]) for i in sites]
+                blocks.append((g, k, s0, s1, r0, len(vectors)))
+            if not blocks:
+                continue
+            E = np.array([e for _, e in vectors])
+            U = np.zeros((2, 1, len(vectors), 6))
+            U[0, 0, :, :3] = U[1, 0, :, 3:] = E
+            U[1, 0, :, :3] = np.cross(np.array([p for p, _ in vectors]), E)
+            U.flags.writeable = False
+            dofs = np.flatnonzero(self.mask[self.slot == slot][0])
+            if dofs.size and dofs[-1] - dofs[0] + 1 == dofs.size:
+                dofs = slice(int(dofs[0]), int(dofs[-1]) + 1)
+            else:
+                dofs.flags.writeable = False
+            joints.append((slot, U, len(vectors), dofs, tuple(blocks)))
+        moving = np.flatnonzero(self.mask.any(axis=0))
+        return tuple(groups), tuple(joints), int(moving[-1]) + 1 if moving.size else 0
 
 
 @lru_cache(maxsize=32)
@@ -793,54 +856,139 @@ def site_jacobians(robot: Robot, q_path, sites=None, *, states=None):
     return pos, axis, _projected_jacobian(states.jacobian, pos, layout.mask, eye), states.inverse_mass_matrix
 
 
-def _plane_energy(G, A, dq, Minv, k, mode, human_mass):
-    """Normal speed and effective mass (N, n) of n sites from their plane Jacobians ``G = P^T J``
-    (N, n k, nv, rows site-major) and, for cylinders, axis Jacobians ``A = a^T J`` (N, n, nv)."""
-    n_pts, nv = dq.shape
-    n = G.shape[1] // k
-    b = (G @ dq[:, :, None]).reshape(n_pts, n, k)  # P^T J q'
-    GM = (G @ Minv).reshape(n_pts, n, k, nv)
-    Gs = G.reshape(n_pts, n, k, nv)
-    bb = np.sum(b * b, axis=-1)
-    if k == 3:  # spheres: any direction; B is 3x3
-        B = np.einsum("nsiv,nsjv->nsij", GM, Gs)
-        w = _psd_solve(B + np.eye(3) / human_mass, b) if mode == "worst" else b.copy()
-        degenerate = bb == 0
-        if degenerate.any():
-            w[degenerate] = _largest_mass_direction(B[degenerate])
-        w /= np.linalg.norm(w, axis=-1, keepdims=True)
-        wBw = np.einsum("nsi,nsij,nsj->ns", w, B, w)
-        with np.errstate(divide="ignore"):
-            return np.abs(np.sum(w * b, axis=-1)), 1.0 / wBw
-    # B = P^T J M^-1 J^T P (symmetric 2x2) and C = B + I/M_h, by components
-    B00 = np.einsum("nsv,nsv->ns", GM[:, :, 0], Gs[:, :, 0])
-    B01 = np.einsum("nsv,nsv->ns", GM[:, :, 0], Gs[:, :, 1])
-    B11 = np.einsum("nsv,nsv->ns", GM[:, :, 1], Gs[:, :, 1])
-    b0, b1 = b[..., 0], b[..., 1]
-    axial = (A @ dq[:, :, None])[..., 0]
+# Configurations per block of site_energy: its work arrays stay ~250 kB, in cache, and small enough to be
+# served again from the heap on the next call (larger ones come as fresh pages, whose faults cost more
+# than the arithmetic on them).
+_ENERGY_BLOCK = 1024
+_OFF_DIAGONAL = {2: ((0, 1),), 3: ((0, 1), (0, 2), (1, 2))}
+
+
+def _energy_quantities(plan, states, placements, dq, rows, work):
+    """The site quantities of the configurations ``rows`` (a slice or indices, two at least) for
+    :func:`site_energy`, into ``work[-1]``.
+
+    Structure of arrays, configurations last: the inputs are transposed once per block, then every
+    product is elementwise over rows of configurations (einsum), with no per-configuration matrix call
+    and no temporaries larger than a few times the inputs. Per parent joint: the world rows
+    ``[e_w, p_w x e_w]`` of its sites (``U`` of :attr:`SiteLayout._energy_plan` times ``[R, [t]x R]``: one
+    GEMM per world component, over the configurations), then, per block of sites of one kind,
+    ``b = rows . twist`` (the site velocity in plane coordinates, and for cylinders along the axis),
+    ``G = rows . J`` (the plane rows of the site Jacobians, on the joint's supporting dofs) and the
+    entries of ``B = G M^-1 G^T``. Per group, ``work[-1][g]`` holds ``[b_0 .. b_{k-1}, (axial,) B_00 ..
+    B_{k-1,k-1}, off-diagonal B]``, each (sites, configurations). Every number of a configuration is
+    computed in the same order whatever the other configurations of the call (``tests/
+    test_kinematics_kernel.py`` checks it bit for bit), as long as there are two at least.
+    """
+    _, joints, nd = plan
+    Jb, Mb, vb, Hb, Qb = work
+    jacobian = states.jacobian[rows]
+    c = len(jacobian)
+    J, M, v, H = Jb[..., :c], Mb[..., :c], vb[..., :c], Hb[..., :c]
+    np.copyto(J, jacobian[:, :, :nd].transpose(1, 2, 0))
+    np.copyto(M, states.inverse_mass_matrix[rows, :nd, :nd].transpose(1, 2, 0))
+    np.copyto(v, dq[rows, :nd].T)
+    # per joint and component a of the world: H[a] = [R[a] (3), ([t]x R)[a] (3), t[a]]; components
+    # 0 1 2 0 1, so that the cyclic shifts of a cross product are slices
+    placement = states.placement[rows][:, placements, :3, :].transpose(1, 2, 3, 0)
+    np.copyto(H[:, :3, :3], placement[:, :, :3])
+    np.copyto(H[:, :3, 6], placement[:, :, 3])
+    H[:, 3:] = H[:, :2]
+    for slot, U, n_rows, dofs, blocks in joints:
+        if isinstance(dofs, slice):
+            Jj, Mj, vj = J[:, dofs], M[dofs, dofs], v[dofs]
+        else:
+            Jj, Mj, vj = J[:, dofs], M[np.ix_(dofs, dofs)], v[dofs]
+        R, t, T = H[slot, :, :3], H[slot, :, 6, None], H[slot, :3, 3:6]
+        np.multiply(t[1:4], R[2:5], out=T)  # [t]x R
+        T -= t[2:5] * R[1:4]
+        # world rows [R e; R (p x e) + [t]x R e] = [e_w; p_w x e_w] (p_w = R p + t), for pinocchio's
+        # Jacobian at the world origin (a GEMM over the configurations: each column on its own)
+        W = np.matmul(U, H[slot, :3, :6]).reshape(6, n_rows, c)
+        twist = np.einsum("cvn,vn->cn", Jj, vj)  # spatial velocity (world origin) from the dofs moving the joint
+        for g, k, s0, s1, r0, r1 in blocks:
+            Q = Qb[g][..., :c]
+            per_site = k + 1 if k == 2 else k  # plane rows (and the axis row for cylinders)
+            Wk = W[:, r0:r1].reshape(6, per_site, s1 - s0, c)
+            np.einsum("cqsn,cn->qsn", Wk, twist, out=Q[:per_site, s0:s1])
+            G = np.einsum("cqsn,cvn->qsvn", Wk[:, :k], Jj)
+            GM = np.einsum("qsvn,vwn->qswn", G, Mj)
+            np.einsum("qsvn,qsvn->qsn", GM, G, out=Q[per_site:per_site + k, s0:s1])
+            for z, (x, y) in enumerate(_OFF_DIAGONAL[k]):
+                np.einsum("svn,svn->sn", GM[x], G[y], out=Q[per_site + k + z, s0:s1])
+
+
+def _plane_energy(Q, mode, human_mass):
+    """Normal speed and effective mass (n, c) of n cylinder sites from ``Q = [b0, b1, axial, B00, B11, B01]``
+    (6, n, c): ``b`` the site velocity in plane coordinates, ``B = P^T J M^-1 J^T P`` (symmetric 2x2)."""
+    b0, b1, axial, B00, B11, B01 = Q
+    bb = b0 * b0
+    bb += b1 * b1
     # no motion across the axis, relative to the site's speed (as site_kinematics)
-    degenerate = (bb <= _DEGENERATE * (bb + axial**2)) | (bb == 0)
+    ref = axial * axial
+    ref += bb
+    ref *= _DEGENERATE
+    degenerate = bb <= ref
+    degenerate |= bb == 0
     special = degenerate.copy()
-    if mode == "worst":
+    if mode == "worst":  # w = det C^-1 b with C = B + I/M_h, by components
         c = 1.0 / human_mass
         c00, c11 = B00 + c, B11 + c
-        det = c00 * c11 - B01 * B01
-        special |= ~(det > 1e-12 * (c00 + c11) ** 2)  # singular C: minimum-norm solve below
-        w0, w1 = c11 * b0 - B01 * b1, c00 * b1 - B01 * b0  # det * C^-1 b (det > 0)
+        det = c00 * c11
+        det -= B01 * B01
+        lim = c00 + c11
+        lim *= lim
+        lim *= 1e-12
+        special |= ~(det > lim)  # singular C: minimum-norm solve below
+        w0, w1 = c11 * b0, c00 * b1
+        w0 -= B01 * b1
+        w1 -= B01 * b0
     else:
         w0, w1 = b0.copy(), b1.copy()
     if special.any():
         Bs = np.stack([np.stack([B00[special], B01[special]], -1), np.stack([B01[special], B11[special]], -1)], -2)
-        ws = _psd_solve(Bs + np.eye(2) / human_mass, b[special]) if mode == "worst" else b[special]
+        bs = np.stack([b0[special], b1[special]], -1)
+        ws = _psd_solve(Bs + np.eye(2) / human_mass, bs) if mode == "worst" else bs
         deg = degenerate[special]
         if deg.any():
             ws[deg] = _largest_mass_direction(Bs[deg])
         w0[special], w1[special] = ws[:, 0], ws[:, 1]
-    norm = np.hypot(w0, w1)
-    w0, w1 = w0 / norm, w1 / norm
-    wBw = w0 * w0 * B00 + 2.0 * w0 * w1 * B01 + w1 * w1 * B11
+    norm = w0 * w0
+    norm += w1 * w1
+    if norm.min() > 1e-280 and norm.max() < 1e280:  # (np.hypot is ten times slower)
+        np.sqrt(norm, out=norm)
+    else:  # no underflow nor overflow of the squares
+        norm = np.hypot(w0, w1)
+    w0 /= norm
+    w1 /= norm
+    wBw = w0 * w0
+    wBw *= B00
+    wBw += 2.0 * w0 * w1 * B01
+    wBw += w1 * w1 * B11
+    speed = w0 * b0
+    speed += w1 * b1
+    np.abs(speed, out=speed)  # w faces the motion: |u . v|
     with np.errstate(divide="ignore"):
-        return np.abs(w0 * b0 + w1 * b1), 1.0 / wBw  # w faces the motion: |u . v|
+        return speed, np.divide(1.0, wBw, out=wBw)
+
+
+def _sphere_energy(Q, mode, human_mass):
+    """Normal speed and effective mass (n, c) of n sphere sites from ``Q = [b0, b1, b2, B00, B11, B22, B01, B02,
+    B12]`` (9, n, c): any direction, B is 3x3."""
+    b = Q[:3].transpose(2, 1, 0)  # (c, n, 3)
+    B = np.empty(b.shape + (3,))
+    for x in range(3):
+        B[..., x, x] = Q[3 + x].T
+    for z, (x, y) in enumerate(_OFF_DIAGONAL[3]):
+        B[..., x, y] = B[..., y, x] = Q[6 + z].T
+    bb = np.sum(b * b, axis=-1)
+    w = _psd_solve(B + np.eye(3) / human_mass, b) if mode == "worst" else b.copy()
+    degenerate = bb == 0
+    if degenerate.any():
+        w[degenerate] = _largest_mass_direction(B[degenerate])
+    w /= np.linalg.norm(w, axis=-1, keepdims=True)
+    wBw = np.einsum("nsi,nsij,nsj->ns", w, B, w)
+    with np.errstate(divide="ignore"):
+        return np.abs(np.sum(w * b, axis=-1)).T, (1.0 / wBw).T
 
 
 def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", human_mass: float = math.inf, *,
@@ -848,11 +996,14 @@ def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", hu
     """Normal speed and effective mass of sites along a joint path: what the transferable energy needs.
 
     The same numbers as :func:`site_kinematics` (``normal_speed``, ``effective_mass``) for the
-    ``"worst"`` and ``"velocity"`` modes, which do not depend on where the robot is in the world: they
-    are computed in each site's parent-joint frame, where the admissible plane is constant (from the
-    LOCAL parent-joint Jacobians, :func:`local_jacobians`), so no per-site world geometry is formed.
-    About 1.3 times as fast (UR5, sites A, B, C); the planner's hot path. For ``"fixed"`` directions, or to
-    get positions and directions, use :func:`site_kinematics`.
+    ``"worst"`` and ``"velocity"`` modes, from the site quantities those modes need only: per site, its
+    velocity in the plane coordinates ``b = P^T J q'`` (and along the link axis) and ``B = P^T J M^-1 J^T
+    P``, computed from the constant site rows of :func:`site_layout` rotated to the world per
+    configuration, in blocks of configurations, with every product elementwise over them (no
+    per-configuration matrix call, no per-site world geometry). About four times as fast as
+    :func:`site_kinematics` with ``states=`` given (UR5, sites A, B, C, N = 1000 and 10 000); the
+    planner's hot path. For ``"fixed"`` directions, or to get positions and directions, use
+    :func:`site_kinematics`.
 
     Parameters
     ----------
@@ -881,21 +1032,33 @@ def site_energy(robot: Robot, q_path, dq_ds, sites=None, mode: str = "worst", hu
     human_mass, q, dq = _path_inputs(robot, q_path, dq_ds, human_mass)
     layout = site_layout(robot, sites)
     states, idx = _states_at(robot, q, layout.joints, states, "the sites")
-    n_pts, nv, n_sites = q.shape[0], robot.model.nv, len(layout.sites)
-    first = [int(np.flatnonzero(layout.slot == slot)[0]) for slot in range(len(layout.joints))]
-    Jl = _local_jacobians(states, idx, layout.mask[first])  # per parent joint (J, N, 6, nv)
-    Minv = states.inverse_mass_matrix
+    n_pts, n_sites = q.shape[0], len(layout.sites)
     normal_speed, mass = np.empty((n_pts, n_sites)), np.empty((n_pts, n_sites))
-    for cols, k, blocks in layout._energy_groups:
-        n_g = cols.size
-        G = np.empty((n_pts, n_g * k, nv))  # P^T J_site, rows site-major, sites grouped by parent joint
-        A = np.empty((n_pts, n_g if k == 2 else 0, nv))  # a^T J_site along the link axis (cylinders)
-        for slot, start, stop, rows in blocks:  # per parent joint, one product for all the sites it carries
-            n = stop - start
-            np.matmul(rows[:n * k], Jl[slot], out=G[:, start * k:stop * k])
-            if k == 2:
-                np.matmul(rows[n * k:], Jl[slot], out=A[:, start:stop])
-        normal_speed[:, cols], mass[:, cols] = _plane_energy(G, A, dq, Minv, k, mode, human_mass)
+    if n_pts == 0:
+        return normal_speed, mass
+    plan = layout._energy_plan
+    groups, _, nd = plan
+    placements = slice(idx[0], idx[-1] + 1) if idx == tuple(range(idx[0], idx[-1] + 1)) else list(idx)
+    block = max(min(_ENERGY_BLOCK, n_pts), 2)
+    # work arrays of one block: J, M^-1, q' (the dofs moving the sites), placements (with [t]x R), and
+    # per group the site quantities (6 rows for cylinders, 9 for spheres: _energy_quantities)
+    work = (np.empty((6, nd, block)), np.empty((nd, nd, block)), np.empty((nd, block)),
+            np.empty((len(idx), 5, 7, block)),
+            [np.empty((6 if k == 2 else 9, cols.size, block)) for k, cols in groups])
+    for lo in range(0, n_pts, block):
+        hi = min(lo + block, n_pts)
+        # two configurations per block at least (a last block of one takes one more from the block
+        # before, a single configuration is doubled): with one, numpy sums some products in another order
+        # (einsum along the summed axis, matmul as a gemv), and a configuration's numbers would depend
+        # on the other configurations of the call
+        start = max(min(lo, hi - 2), 0)
+        rows = slice(start, hi) if hi - start >= 2 else np.zeros(2, dtype=np.intp)
+        _energy_quantities(plan, states, placements, dq, rows, work)
+        c, skip = max(hi - start, 2), lo - start
+        for (k, cols), Q in zip(groups, work[-1]):
+            speed_g, mass_g = (_plane_energy if k == 2 else _sphere_energy)(Q[..., :c], mode, human_mass)
+            normal_speed[lo:hi, cols] = speed_g[:, skip:skip + hi - lo].T
+            mass[lo:hi, cols] = mass_g[:, skip:skip + hi - lo].T
     return normal_speed, mass
 
 

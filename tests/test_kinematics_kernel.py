@@ -104,6 +104,59 @@ def test_joint_states_bad_input():
         robots.joint_states(UR5, np.zeros(6), 3)
 
 
+_FIELDS = ("q", "inverse_mass_matrix", "jacobian", "placement")
+
+
+@pytest.mark.parametrize("robot, joints", [(UR5, (3, 5)), (UR5, None), (UR5, (1, 2, 5)), (PANDA, (2, 4, 7))],
+                         ids=["ur5-sites", "ur5-all", "ur5-uneven", "panda"])
+def test_joint_states_known_rows_are_bit_identical(robot, joints):
+    """known= copies the rows it holds and runs the pass on the others only: the same arrays, bit for bit,
+    as one pass over every row (and as concatenating two passes), for any number of known rows."""
+    q = _random_q(robot, 12, 12)
+    whole = robots.joint_states(robot, q, joints)
+    for m in (0, 1, 5, 11, 12):
+        known = robots.joint_states(robot, q[:m], joints)
+        before = {name: getattr(known, name).copy() for name in _FIELDS}
+        got = robots.joint_states(robot, q, joints, known=known)
+        glued = robots.JointStates.concatenate([known, robots.joint_states(robot, q[m:], joints)])
+        assert got.joints == whole.joints and len(got) == 12
+        for name in _FIELDS:
+            np.testing.assert_array_equal(getattr(got, name), getattr(whole, name), err_msg=f"{name}, {m} known")
+            np.testing.assert_array_equal(getattr(got, name), getattr(glued, name), err_msg=f"{name}, {m} known")
+            assert not np.shares_memory(getattr(got, name), getattr(known, name))  # copied, not shared
+            np.testing.assert_array_equal(getattr(known, name), before[name])  # known left as it was
+    one = robots.joint_states(robot, q[3], joints, known=robots.joint_states(robot, q[3], joints))
+    np.testing.assert_array_equal(one.placement, whole.placement[3:4])
+
+
+def test_joint_states_known_without_pinocchio_views(monkeypatch):
+    q = _random_q(PANDA, 6, 13)
+    fast = robots.joint_states(PANDA, q, (2, 4, 7))
+    monkeypatch.setattr(kinematics, "_live_views", lambda robot: None)
+    slow = robots.joint_states(PANDA, q, (2, 4, 7), known=fast.take(np.arange(2)))
+    for name in _FIELDS:
+        np.testing.assert_array_equal(getattr(slow, name), getattr(fast, name))
+
+
+def test_joint_states_known_errors_are_clear():
+    q = _random_q(UR5, 6, 14)
+    known = robots.joint_states(UR5, q[:3], (3, 5))
+    with pytest.raises(ValueError, match="known must be a robots.JointStates .*got tuple"):
+        robots.joint_states(UR5, q, (3, 5), known=(q[:3],))
+    with pytest.raises(ValueError, match=r"known holds the placements of joints \(3, 5\), not of the joints "
+                                         r"\(1, 2, 3, 4, 5, 6\) asked for"):
+        robots.joint_states(UR5, q, known=known)  # default joints: every joint
+    with pytest.raises(ValueError, match="known has 3 configurations, more than the 2 of q"):
+        robots.joint_states(UR5, q[:2], (3, 5), known=known)
+    with pytest.raises(ValueError, match=r"other configurations than the first 3 rows of q \(first at row 1:"):
+        robots.joint_states(UR5, q[[0, 4, 2, 3]], (3, 5), known=known)
+    with pytest.raises(ValueError, match="other configurations than the first 3 rows of q .*row 0"):
+        robots.joint_states(UR5, q[3:], (3, 5), known=known)  # the right rows, but not first
+    panda = robots.joint_states(PANDA, _random_q(PANDA, 2, 15), (3, 5))
+    with pytest.raises(ValueError, match=r"known.q has shape \(2, 7\), expected \(2, 6\) for robot"):
+        robots.joint_states(UR5, q, (3, 5), known=panda)
+
+
 # --- LOCAL Jacobians -------------------------------------------------------------------------------------
 
 
@@ -240,6 +293,44 @@ def test_site_energy_matches_site_kinematics_on_every_site(robot):
         moving = kin.normal_speed > 1e-9
         assert moving.mean() > 0.8
         np.testing.assert_allclose(mass[moving], kin.effective_mass[moving], rtol=1e-8)
+
+
+def test_site_energy_is_the_same_in_any_blocks(monkeypatch):
+    """site_energy works through the configurations in blocks: the block size changes no bit of the result,
+    on cylinders and spheres sharing a parent joint, sites given out of order, a site on the fixed base
+    (never moves: speed 0, mass inf), and the branching robot (dofs not one run)."""
+    robot = robots.add_sites(PANDA, [("ball", "panda_link4", [0.05, 0.0, 0.02], vsensor.Sphere(0.03), None),
+                                     ("base", "universe", [0.0, 0.0, 0.1], vsensor.Sphere(0.03), None)])
+    names = list(robot.sites)
+    sites = [names[5], "ball", names[0], "base", names[2], names[-3]]  # names[5] and ball: both on link 4
+    tree = _tree_robot()
+    cases = [(robot, sites), (tree, None)]
+    results = {}
+    for block in (kinematics._ENERGY_BLOCK, 7, 2, 1):  # 23 rows: a last block of 2, of 1
+        monkeypatch.setattr(kinematics, "_ENERGY_BLOCK", block)
+        for r, (robot_, sites_) in enumerate(cases):
+            q, dq = _path(robot_, n=23, seed=16)
+            dq[4] = 0.0  # at rest
+            for mode, m_h in (("worst", 4.4), ("worst", math.inf), ("velocity", 4.4)):
+                got = robots.site_energy(robot_, q, dq, sites=sites_, mode=mode, human_mass=m_h)
+                key = (r, mode, m_h)
+                if key not in results:
+                    results[key] = got
+                    kin = robots.site_kinematics(robot_, q, dq, sites=sites_, mode=mode, human_mass=m_h)
+                    np.testing.assert_allclose(got[0], kin.normal_speed, rtol=1e-9, atol=1e-12)
+                    moving = kin.normal_speed > 1e-9
+                    np.testing.assert_allclose(got[1][moving], kin.effective_mass[moving], rtol=1e-8)
+                for x, y in zip(got, results[key]):
+                    np.testing.assert_array_equal(x, y, err_msg=f"block {block}, {key}")
+                for i in (0, 22):  # one configuration alone: its row of the path, bit for bit
+                    one = robots.site_energy(robot_, q[i], dq[i:i + 1], sites=sites_, mode=mode, human_mass=m_h)
+                    for x, y in zip(one, got):
+                        np.testing.assert_array_equal(x, y[i:i + 1], err_msg=f"row {i}, block {block}, {key}")
+    speed, mass = results[(0, "worst", 4.4)]
+    assert np.all(speed[:, 3] == 0.0) and np.all(np.isinf(mass[:, 3]))  # the base site
+    assert speed.flags.c_contiguous and mass.flags.c_contiguous
+    empty = robots.site_energy(robot, np.zeros((0, 7)), np.zeros((0, 7)), sites=sites)
+    assert empty[0].shape == empty[1].shape == (0, 6)
 
 
 def test_take_and_concatenate_round_trip():
