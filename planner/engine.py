@@ -220,9 +220,8 @@ def dense_check(robot, trajectory: Trajectory, constraints, samples_per_interval
     dq_ds = trajectory.path(s, 1)
     qd = dq_ds * sd[:, None]
     qdd = trajectory.path(s, 2) * (sd * sd)[:, None] + dq_ds * sdd[:, None]
-    if grid_states is not None:
-        rest_states = robots.joint_states(robot, q[at_grid.size:], _joints(constraints))
-        states = robots.JointStates.concatenate([grid_states, rest_states])
+    if grid_states is not None:  # the first rows are the grid points: their pass is copied, not recomputed
+        states = robots.joint_states(robot, q, _joints(constraints), known=grid_states)
     cert, factor = check_points(robot, constraints, t, q, qd, qdd, gamma, states=states,
                                 samples_per_interval=samples_per_interval, rate_hz=rate,
                                 interpolation=TOPPRA_INTERPOLATION)
