@@ -159,7 +159,11 @@ def evaluate(args) -> dict:
     spec = spec_for(region)
     row = {"robot": rname, "path": pname, "region": region, "grid": grid}
     t0 = time.perf_counter()
-    kin = time_optimal(rob, wp, gridpoints=grid)
+    try:  # a random path may leave the joint position limits: refused, and reported as such
+        kin = time_optimal(rob, wp, gridpoints=grid)
+    except ValueError as exc:
+        row["error"] = f"time_optimal: {exc}"
+        return row
     row["T_kin"] = kin.duration
     try:
         res = retime(rob, wp, spec, gridpoints=grid)
