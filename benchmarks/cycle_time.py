@@ -117,6 +117,16 @@ def spec_for(region: str) -> SafetySpec:
 
 
 # ----------------------------------------------------------------------------- one case
+def iso_safe(cert) -> bool:
+    """Every hazard within its ISO/TS 15066 limits (the joint limits are reported apart: joint_limits_*)."""
+    return all(h.passed for h in cert.hazards)
+
+
+def joint_limits_ok(cert) -> bool:
+    """Every joint velocity and acceleration within its limit at every dense sample."""
+    return all(e.passed for e in cert.joint_limits)
+
+
 def worst_ratio(cert) -> float:
     return max(max(h.force_ratio, h.pressure_ratio) for h in cert.hazards)
 
@@ -177,7 +187,8 @@ def evaluate(args) -> dict:
     row["ratio_safe"] = worst_ratio(res.certificate)
     row["safe_safe"] = res.certificate.passed
     cert_kin = certify(rob, kin, constraints)
-    row["ratio_kin"], row["safe_kin"] = worst_ratio(cert_kin), cert_kin.passed
+    row["ratio_kin"], row["safe_kin"] = worst_ratio(cert_kin), iso_safe(cert_kin)
+    row["joint_limits_kin"] = joint_limits_ok(cert_kin)
 
     traj_u, k, steps = uniform_slowdown(rob, kin, constraints)
     row["T_uniform"], row["uniform_factor"], row["uniform_certify_calls"] = traj_u.duration, k, steps
@@ -185,12 +196,12 @@ def evaluate(args) -> dict:
 
     t250 = time_optimal(rob, wp, gridpoints=grid, x_upper=speed_cap_bound(rob, spec.sites))
     c250 = certify(rob, t250, constraints)
-    row["T_250"], row["ratio_250"], row["safe_250"] = t250.duration, worst_ratio(c250), c250.passed
+    row["T_250"], row["ratio_250"], row["safe_250"] = t250.duration, worst_ratio(c250), iso_safe(c250)
 
     bound, e_iso = iso_linear_bound(rob, hazards)
     tiso = time_optimal(rob, wp, gridpoints=grid, x_upper=bound)
     ciso = certify(rob, tiso, constraints)
-    row["T_iso"], row["ratio_iso"], row["safe_iso"] = tiso.duration, worst_ratio(ciso), ciso.passed
+    row["T_iso"], row["ratio_iso"], row["safe_iso"] = tiso.duration, worst_ratio(ciso), iso_safe(ciso)
     row["E_iso_J"] = float(e_iso[0])
     row["E_star_J"] = float(min(h.energy_budget for h in hazards))
     row["seconds"] = time.perf_counter() - t0
@@ -322,6 +333,10 @@ def write_markdown(path, meta, summary, rows):
     fs = s["faster_than_safe"]
     L.append("- Baselines faster than T_safe: " + "; ".join(
         f"{m} in {fs[m]['faster']} case(s), {fs[m]['faster_and_unsafe']} of them unsafe" for m in fs) + ".")
+    n_jl = sum(1 for r in rows if "error" not in r and not r.get("joint_limits_kin", True))
+    L.append(f"- T_kin (TOPP-RA with the joint limits at its grid points only) exceeds a joint velocity or "
+             f"acceleration limit between grid points in {n_jl} of {s['evaluated']} cases; T_safe's certificate checks "
+             f"the joint limits at every dense sample (and T_safe includes the tightening that needs).")
     L.append(f"- T_250 is unsafe in {s['methods']['T_250']['unsafe']} of {s['evaluated']} cases and, where it is safe, "
              "usually much slower than needed; it ignores the effective mass and the body region.")
     L.append(f"- T_iso (Annex A linear spring) is unsafe under the nonlinear model in {s['methods']['T_iso']['unsafe']} "

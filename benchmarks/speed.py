@@ -130,9 +130,11 @@ def write_markdown(path, meta, peak, plan, mem):
     verdict = "meets" if r1000["ratio"] <= 3 else "misses"
     L.append("")
     L.append(f"At N = 1000 with 3 sites the retime takes {r1000['ratio']:.1f}x plain toppra: it **{verdict}** the "
-             "3x target. The retime always costs more than plain toppra (it runs it at least twice, kinematic "
-             "and safe, and checks every dense sample), so on speed alone plain toppra wins; it does not "
-             "give a safe motion.\n")
+             "3x target. The retime always costs more than plain toppra (it runs TOPP-RA at least once with the "
+             "safety bound, which costs about as much, and evaluates the exact model and the joint limits at every "
+             "dense sample; the kinematic-only run is made only when its duration is read), so on speed alone plain "
+             "toppra wins; it does not give a safe motion. The ratio moves with the load of this shared machine "
+             "(TOPP-RA and pinocchio slow down differently): see retime_floor.md for the breakdown.\n")
     L.append(f"## Peak memory, largest case (N = {mem['N']:,}, {mem['sites']} sites, {mem['samples']:,} dense samples)\n")
     L.append(f"- `tracemalloc` peak during the retime (its own process; Python and numpy allocations; C/C++ allocations of "
              f"pinocchio and toppra are not traced): **{mem['tracemalloc_peak_bytes'] / 2**20:.1f} MiB**")
