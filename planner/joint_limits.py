@@ -10,7 +10,7 @@ import numpy as np
 
 from .constraints import Check, GridBound
 
-__all__ = ["JOINT_LIMIT_TOLERANCE", "JointLimitConstraint", "JointLimitReport", "check_position_limits"]
+__all__ = ["JOINT_LIMIT_TOLERANCE", "JointLimitConstraint", "JointLimitReport", "check_position_limits", "limit_array"]
 
 
 def check_position_limits(robot, q, gamma=None, *, times=None) -> None:
@@ -78,8 +78,13 @@ class JointLimitReport:
 JOINT_LIMIT_TOLERANCE = 1e-6
 
 
-def _limit_array(robot, name, value, default):
-    arr = np.asarray(default if value is None else np.broadcast_to(np.asarray(value, float), (robot.nq,)), float)
+def limit_array(robot, name, value, default):
+    """A joint limit per joint (nq,): ``value`` (one number or one per joint) or ``default``; every entry
+    positive and finite, else ``ValueError`` naming ``name`` and the values."""
+    try:
+        arr = np.asarray(default if value is None else np.broadcast_to(np.asarray(value, float), (robot.nq,)), float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be one number or {robot.nq} numbers (one per joint), got {value!r}") from None
     if arr.shape != (robot.nq,) or not np.all(np.isfinite(arr) & (arr > 0)):
         raise ValueError(f"{name} must be positive and finite for every joint, got {np.asarray(arr).tolist()}")
     return arr
@@ -115,11 +120,11 @@ class JointLimitConstraint:
 
     def __init__(self, robot, velocity_limit=None, acceleration_limit=None, torque_limit=None):
         self.robot = robot
-        self.velocity_limit = _limit_array(robot, "velocity_limit", velocity_limit, robot.velocity_limit)
-        self.acceleration_limit = _limit_array(robot, "acceleration_limit", acceleration_limit,
+        self.velocity_limit = limit_array(robot, "velocity_limit", velocity_limit, robot.velocity_limit)
+        self.acceleration_limit = limit_array(robot, "acceleration_limit", acceleration_limit,
                                                robot.acceleration_limit)
         self.torque_limit = (None if torque_limit is None else
-                             _limit_array(robot, "torque_limit", torque_limit, None))
+                             limit_array(robot, "torque_limit", torque_limit, None))
 
     def grid_bound(self, points):
         n = points.q.shape[0]

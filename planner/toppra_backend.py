@@ -13,7 +13,7 @@ import numpy as np
 import toppra.algorithm as algo
 import toppra.constraint as constraint
 
-from .joint_limits import check_position_limits
+from .joint_limits import check_position_limits, limit_array
 from .trajectory import Trajectory, as_path
 
 __all__ = ["MAX_GRIDPOINTS", "SdotBound", "check_gridpoints", "finite_bound", "joint_limit_constraints",
@@ -71,17 +71,12 @@ def joint_limit_constraints(robot, velocity_limit=None, acceleration_limit=None,
     -------
     list of toppra constraints
     """
-    vel = robot.velocity_limit if velocity_limit is None else np.broadcast_to(velocity_limit, (robot.nq,))
-    acc = robot.acceleration_limit if acceleration_limit is None else np.broadcast_to(acceleration_limit, (robot.nq,))
-    for name, arr in (("velocity_limit", vel), ("acceleration_limit", acc)):
-        if not np.all(np.isfinite(arr) & (np.asarray(arr) > 0)):
-            raise ValueError(f"{name} must be positive and finite for every joint, got {np.asarray(arr).tolist()}")
+    vel = limit_array(robot, "velocity_limit", velocity_limit, robot.velocity_limit)
+    acc = limit_array(robot, "acceleration_limit", acceleration_limit, robot.acceleration_limit)
     out = [constraint.JointVelocityConstraint(np.column_stack([-vel, vel])),
            constraint.JointAccelerationConstraint(np.column_stack([-acc, acc]))]
     if torque_limit is not None:
-        tau = np.broadcast_to(np.asarray(torque_limit, float), (robot.nq,))
-        if not np.all(np.isfinite(tau) & (tau > 0)):
-            raise ValueError(f"torque_limit must be positive and finite for every joint, got {tau.tolist()}")
+        tau = limit_array(robot, "torque_limit", torque_limit, None)
         import pinocchio as pin
 
         model, data = robot.model, robot.model.createData()
