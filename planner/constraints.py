@@ -66,11 +66,6 @@ class Points:
     states: object
     ddq: np.ndarray | None = None
 
-    @property
-    def at_grid(self) -> bool:
-        """True for the grid points (``dq`` per unit path speed)."""
-        return self.time is None
-
 
 @dataclass(frozen=True, eq=False)
 class GridBound:
