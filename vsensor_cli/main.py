@@ -14,6 +14,7 @@ import os
 import sys
 import time
 import warnings
+from dataclasses import dataclass
 
 PROG = "vsensor"
 DEFAULT_IMPACTOR = "cylinder:0.0375"
@@ -116,6 +117,19 @@ def grid_int(text):
     return v
 
 
+def jobs_int(text):
+    """``--jobs``: an integer >= 0 or ``auto`` (0 and auto: one worker per CPU core)."""
+    if str(text).strip().lower() == "auto":
+        return 0
+    try:
+        v = int(text)
+    except (TypeError, ValueError):
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0 or auto, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0 or auto, got {text!r}")
+    return v
+
+
 def parse_impactor(text):
     """``cylinder:R[:LENGTH]``, ``sphere:R``, ``edge:R:ANGLE_DEG[:LENGTH]`` or ``flat``; lengths in m."""
     import vsensor as vs
@@ -167,21 +181,39 @@ def describe_impactor(imp) -> str:
 # ----------------------------------------------------------------------------------------- helpers
 
 class progress:
-    """``label ... done in X s`` on stderr: live when stderr is a TTY, else only if it took > 1 s."""
+    """``label ... done in X s`` on stderr: live when stderr is a TTY, else only if it took > 1 s.
 
-    def __init__(self, label):
-        self.label = label
+    With ``total`` (items, :meth:`step` after each): ``label: k/total, X s`` rewritten in place on a TTY, and
+    nothing when stderr is not a terminal."""
+
+    def __init__(self, label, total=None):
+        self.label, self.total, self.done = label, total, 0
 
     def __enter__(self):
         self.t0 = time.perf_counter()
         self.tty = sys.stderr.isatty()
         if self.tty:
-            sys.stderr.write(f"{self.label} ... ")
+            sys.stderr.write(f"{self.label} ... " if self.total is None else self._count())
             sys.stderr.flush()
         return self
 
+    def _count(self):
+        return f"\r{self.label}: {self.done}/{self.total}, {time.perf_counter() - self.t0:.1f} s"
+
+    def step(self):
+        self.done += 1
+        if self.tty and self.total is not None:
+            sys.stderr.write(self._count())
+            sys.stderr.flush()
+
     def __exit__(self, exc_type, exc, tb):
         dt = time.perf_counter() - self.t0
+        if self.total is not None:
+            if self.tty:
+                sys.stderr.write(f"\r{self.label}: {self.done}/{self.total} "
+                                 + (f"done in {dt:.1f} s\n" if exc_type is None else "- stopped\n"))
+                sys.stderr.flush()
+            return False
         if exc_type is None:
             if self.tty:
                 sys.stderr.write(f"done in {dt:.1f} s\n")
@@ -399,13 +431,22 @@ def _fmt_ratio(x):
 _API_WORDS = (("; pass allow_quasi_static_for_transient=True to use the quasi-static limits instead", ""),
               ("contact='transient', limit_set='quasi-static'", "--contact transient --limits quasi-static"),
               ("limit_set must be", "--limits must be"),
-              ("use a lower rate", "use a lower --rate"), ("use a higher rate", "use a higher --rate"))
+              ("use a lower rate", "use a lower --rate"), ("use a higher rate", "use a higher --rate"),
+              ("path_tolerance", "--path-tolerance"))
 
 
 def _cli_message(msg):
     """Library messages with the Python-API hints replaced by the command-line options."""
     for old, new in _API_WORDS:
         msg = msg.replace(old, new)
+    return msg
+
+
+def _error_message(exc):
+    """The one-line text of a bad-input error (``vsensor: error: ...``)."""
+    msg = _cli_message(" ".join(str(exc).split()) or type(exc).__name__)
+    if isinstance(exc, OSError) and exc.filename and str(exc.filename) not in msg:
+        msg = f"{msg}: {exc.filename}"
     return msg
 
 
@@ -615,24 +656,48 @@ def _speed_limit(contact, m_h, lim, damping):
     return damped_speed, limit.binding
 
 
-def _read_path(args, robot, timed=False):
+def _read_path(path, robot, timed=False):
     from .io import for_robot, read_samples
 
-    s = for_robot(read_samples(args.path), robot)
+    s = for_robot(read_samples(path), robot)
     if timed and s.t is None:
-        raise CliError(f"{args.path}: no time column (t or time) / time_from_start: check needs a timed "
+        raise CliError(f"{path}: no time column (t or time) / time_from_start: check needs a timed "
                        f"trajectory (use vsensor retime to time a path)")
     return s
 
 
-def _retime(args):
+def _check_path_tolerance(path_tolerance):
+    """Refuse ``--path-tolerance``, before any work, when the installed planner cannot take it."""
+    if path_tolerance is None:
+        return
+    import inspect
+
     import planner
 
+    params = inspect.signature(planner.retime).parameters.values()
+    if not any(p.name == "path_tolerance" or p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        raise CliError("--path-tolerance is not available with the installed planner, which retimes along the "
+                       "spline through the waypoints only; leave the option out")
+
+
+def _plan(robot, spec, grid, samples, path_tolerance=None, show_progress=True):
+    """``planner.retime`` of the path read from a file (its waypoints and optional time stamps)."""
+    import contextlib
+
+    import planner
+
+    extra = {} if path_tolerance is None else {"path_tolerance": path_tolerance}
+    label = f"retiming {len(samples.q)} waypoints ({grid} grid points)"
+    with progress(label) if show_progress else contextlib.nullcontext():
+        return planner.retime(robot, samples.q, spec, times=samples.t, gridpoints=grid, **extra)
+
+
+def _retime(args):
     robot = robot_from_args(args)
     spec, grid = build_spec(args, robot)
-    samples = _read_path(args, robot)
-    with progress(f"retiming {len(samples.q)} waypoints ({grid} grid points)"):
-        result = planner.retime(robot, samples.q, spec, times=samples.t, gridpoints=grid)
+    _check_path_tolerance(args.path_tolerance)
+    samples = _read_path(args.path, robot)
+    result = _plan(robot, spec, grid, samples, args.path_tolerance)
     return robot, spec, grid, samples, result
 
 
@@ -647,9 +712,112 @@ def _print_summary(result, robot):
         print(line)
 
 
-def cmd_retime(args):
-    from .io import check_writable, write_json, write_trajectory
+@dataclass(frozen=True)
+class RetimeJob:
+    """The work of ``vsensor retime`` on one path (:func:`retime_path`); picklable, for a worker process.
 
+    ``out`` is the trajectory file to write (.csv or .json) and ``certificate`` its certificate (either None:
+    not written); ``rate`` the output sample rate [Hz]; ``path_tolerance`` [rad] or None (the spline through
+    the waypoints); ``show_progress``: the ``retiming ...`` line on stderr."""
+
+    robot: object
+    spec: object
+    gridpoints: int
+    path: str
+    out: str | None
+    certificate: str | None
+    rate: float
+    path_tolerance: float | None = None
+    show_progress: bool = False
+
+
+def retime_path(job: RetimeJob):
+    """One path: read it, retime it, sample the trajectory at the output rate (slowed if its samples need it),
+    write the trajectory and the certificate of the written samples (each atomically: a failure leaves no
+    partial file). Returns ``(planner.RetimeResult, planner.SampledOutput)``; raises on a bad input file,
+    a rejected path, or when no certified timing is found (``planner.CertificationError``)."""
+    import planner
+
+    from .io import write_json, write_trajectory
+
+    robot, spec = job.robot, job.spec
+    samples = _read_path(job.path, robot)
+    result = _plan(robot, spec, job.gridpoints, samples, job.path_tolerance, job.show_progress)
+    out = planner.sample_output(robot, result.trajectory, result.constraints, job.rate, max_samples=planner.MAX_SAMPLES)
+    t, scale, sampled = out.t, out.time_scale, out.certificate
+    if job.out:
+        write_trajectory(job.out, robot.joint_names, t, out.q, out.qd, out.qdd)
+    if job.certificate:
+        # the certificate of what is written: its samples, interpolated as stated, checked densely; the planned
+        # (TOPP-RA) trajectory's own certificate is kept under "planned"
+        duration = float(t[-1])
+        extra = {"duration_s": duration, "kinematic_duration_s": result.kinematic_duration,
+                 "cycle_time_loss": duration / result.kinematic_duration - 1.0,
+                 "planned_duration_s": result.duration, "time_scale": scale, "iterations": result.iterations,
+                 "input": os.path.abspath(job.path), "output": os.path.abspath(job.out) if job.out else None}
+        cd = certificate_dict(sampled, extra)
+        cd["settings"] = {**sampled.settings, "gridpoints": job.gridpoints, "output_rate_hz": job.rate,
+                          "spec": {"sites": spec.sites, "body_region": spec.body_region, "contact": spec.contact,
+                                   "limits": spec.limit_set, "margin": spec.margin, "mode": spec.mode,
+                                   "human_position": spec.human_position, "damping_s_per_m": spec.damping},
+                          "note": "the written samples (the planned trajectory slowed by time_scale >= 1, only ever "
+                                  "safer, sampled at output_rate_hz), interpolated as settings.interpolation says "
+                                  "and checked at every stamp and 1 ms tick; planned: the TOPP-RA trajectory's own "
+                                  "dense check"}
+        if job.path_tolerance is not None:
+            cd["settings"]["path_tolerance_rad"] = job.path_tolerance
+        cd["planned"] = certificate_dict(result.certificate, {"duration_s": result.duration})
+        write_json(job.certificate, cd)
+    return result, out
+
+
+#: Exit status of ``vsensor retime`` on several paths by the worst row of the summary.
+BATCH_EXIT = {"certified": 0, "failed": 1, "rejected": 2, "error": 3}
+
+
+def run_retime_job(job: RetimeJob) -> dict:
+    """:func:`retime_path` for one of several paths: the path's row of the summary as a plain dict, whatever
+    happens to that path (``status`` certified, failed: no certified timing, rejected: a bad input file or a
+    path the planner refuses, error: anything else), with the warnings it raised (``warnings``) for the caller
+    to show once."""
+    import planner
+
+    row = {"input": job.path, "status": "certified", "message": "", "output": job.out,
+           "certificate": job.certificate, "kinematic_duration_s": math.nan, "duration_s": math.nan,
+           "cycle_time_loss": math.nan, "worst_ratio": math.nan, "warnings": []}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            result, out = retime_path(job)
+        except planner.CertificationError as err:
+            row.update(status="failed", message=_error_message(err), output=None, certificate=None)
+            if err.result.certificate is not None:
+                row["worst_ratio"] = max(e.ratio for e in err.result.certificate.entries)
+            try:
+                row["kinematic_duration_s"] = float(err.result.kinematic_duration)
+            except Exception:  # the joint limits alone cannot time it: the message says why it failed
+                pass
+        except (ValueError, OSError, TypeError) as err:
+            row.update(status="rejected", message=_error_message(err), output=None, certificate=None)
+        except Exception as err:
+            row.update(status="error", message=f"{type(err).__name__}: {' '.join(str(err).split())}", output=None,
+                       certificate=None)
+        else:
+            duration, kinematic = float(out.t[-1]), float(result.kinematic_duration)
+            row.update(kinematic_duration_s=kinematic, duration_s=duration, cycle_time_loss=duration / kinematic - 1.0,
+                       worst_ratio=float(max(e.ratio for e in out.certificate.entries)))
+    row["warnings"] = list(dict.fromkeys(" ".join(str(w.message).split()) for w in caught))
+    return row
+
+
+def cmd_retime(args):
+    if len(args.path) > 1 or args.out_dir is not None or any(os.path.isdir(p) for p in args.path):
+        return _retime_many(args)
+    from .io import check_writable
+
+    if args.format is not None:
+        raise CliError(f"--format {args.format} sets the format of the files in --out-dir; with --out the file "
+                       f"name's extension (.csv or .json) decides")
     if args.out and os.path.splitext(args.out)[1].lower() not in (".csv", ".json"):
         raise CliError(f"--out {args.out!r}: unknown trajectory format; use a .csv or .json file name")
     cert_path = args.certificate
@@ -660,32 +828,13 @@ def cmd_retime(args):
     if args.report:
         check_report_dir(args.report)
     writer = load_report_writer() if args.report else None
-    robot, spec, grid, samples, result = _retime(args)
-    import planner
-
-    out = planner.sample_output(robot, result.trajectory, result.constraints, args.rate, max_samples=planner.MAX_SAMPLES)
+    robot = robot_from_args(args)
+    spec, grid = build_spec(args, robot)
+    _check_path_tolerance(args.path_tolerance)
+    job = RetimeJob(robot, spec, grid, args.path[0], args.out, cert_path, args.rate, args.path_tolerance,
+                    show_progress=True)
+    result, out = retime_path(job)
     t, scale, sampled = out.t, out.time_scale, out.certificate
-    if args.out:
-        write_trajectory(args.out, robot.joint_names, t, out.q, out.qd, out.qdd)
-    if cert_path:
-        # the certificate of what is written: its samples, interpolated as stated, checked densely; the planned
-        # (TOPP-RA) trajectory's own certificate is kept under "planned"
-        duration = float(t[-1])
-        extra = {"duration_s": duration, "kinematic_duration_s": result.kinematic_duration,
-                 "cycle_time_loss": duration / result.kinematic_duration - 1.0,
-                 "planned_duration_s": result.duration, "time_scale": scale, "iterations": result.iterations,
-                 "input": os.path.abspath(args.path), "output": os.path.abspath(args.out) if args.out else None}
-        cd = certificate_dict(sampled, extra)
-        cd["settings"] = {**sampled.settings, "gridpoints": grid, "output_rate_hz": args.rate,
-                          "spec": {"sites": spec.sites, "body_region": spec.body_region, "contact": spec.contact,
-                                   "limits": spec.limit_set, "margin": spec.margin, "mode": spec.mode,
-                                   "human_position": spec.human_position, "damping_s_per_m": spec.damping},
-                          "note": "the written samples (the planned trajectory slowed by time_scale >= 1, only ever "
-                                  "safer, sampled at output_rate_hz), interpolated as settings.interpolation says "
-                                  "and checked at every stamp and 1 ms tick; planned: the TOPP-RA trajectory's own "
-                                  "dense check"}
-        cd["planned"] = certificate_dict(result.certificate, {"duration_s": result.duration})
-        write_json(cert_path, cd)
     _print_summary(result, robot)
     w = max(e.ratio for e in sampled.entries)
     print(f"written samples at {args.rate:g} Hz, checked as {sampled.settings['interpolation']} (as vsensor check "
@@ -699,6 +848,160 @@ def cmd_retime(args):
         files = run_report(writer, robot, result, spec, args.report)
         print(f"wrote figures to {args.report}" + (f": {', '.join(map(os.path.basename, files))}" if files else ""))
     return 0
+
+
+#: The summary table ``vsensor retime`` writes into --out-dir (and prints).
+SUMMARY_NAME = "summary.md"
+PATH_EXTENSIONS = (".csv", ".json")
+
+
+def _path_files(paths):
+    """The input files of ``vsensor retime PATH [PATH ...]``: a file as given; a folder's ``*.csv`` and ``*.json``
+    sorted by name, without hidden files, certificates (``*.certificate.json``) and the trajectories vsensor
+    retime wrote (those with their ``<name>.certificate.json`` beside them)."""
+    files, skipped = [], []
+    for p in paths:
+        if not os.path.isdir(p):
+            files.append(p)
+            continue
+        found = []
+        for name in sorted(os.listdir(p)):
+            full = os.path.join(p, name)
+            low = name.lower()
+            if (name.startswith(".") or not low.endswith(PATH_EXTENSIONS) or low.endswith(".certificate.json")
+                    or not os.path.isfile(full)):
+                continue
+            if os.path.isfile(full + ".certificate.json"):
+                skipped.append(full)
+                continue
+            found.append(full)
+        if not found:
+            raise CliError(f"folder {p!r} has no path files (*.csv, *.json" + (", besides trajectories vsensor "
+                           "retime wrote" if skipped else "") + ")")
+        files.extend(found)
+    if skipped:
+        sys.stderr.write(f"{PROG}: note: skipped {len(skipped)} trajectory file(s) written by vsensor retime (with "
+                         f"their certificate beside them): {', '.join(skipped)}\n")
+    return files
+
+
+def _workers(jobs, n):
+    if jobs == 0:
+        jobs = os.cpu_count() or 1
+    return max(1, min(jobs, n))
+
+
+def _retime_many(args):
+    """``vsensor retime`` on several paths (or a folder, or with --out-dir): one trajectory and certificate per
+    path in --out-dir and a summary table; one path's failure is its row, not the end of the others."""
+    from .io import atomic_file, check_writable
+
+    if args.out is not None:
+        raise CliError(("--out and --out-dir: give one of them" if args.out_dir is not None else
+                        f"--out {args.out!r} names one trajectory file; for several paths or a folder give --out-dir "
+                        f"DIR (DIR/<name>.csv and its certificate per path)"))
+    if args.certificate is not None:
+        raise CliError("--certificate names one file; with --out-dir each certificate is written next to its "
+                       "trajectory (DIR/<name>.csv.certificate.json)")
+    if args.report is not None:
+        raise CliError("--report draws the figures of one path; for several paths run vsensor report on each")
+    if args.out_dir is None:
+        what = f"{len(args.path)} paths" if len(args.path) > 1 else f"{args.path[0]!r} is a folder"
+        raise CliError(f"{what}: give --out-dir DIR for the trajectories, their certificates and the summary")
+    inputs = _path_files(args.path)
+    by_stem = {}
+    for f in inputs:
+        by_stem.setdefault(os.path.splitext(os.path.basename(f))[0].casefold(), []).append(f)
+    clash = next((fs for fs in by_stem.values() if len(fs) > 1), None)
+    if clash is not None:
+        raise CliError(f"{clash[0]!r} and {clash[1]!r} have the same name: their outputs in --out-dir would "
+                       f"overwrite each other; rename one, or retime them into separate folders")
+    out_dir = args.out_dir
+    if not os.path.isdir(os.path.dirname(os.path.abspath(out_dir))):
+        raise CliError(f"--out-dir {out_dir!r}: its parent folder does not exist")
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        raise CliError(f"--out-dir {out_dir!r} is a file, not a folder")
+    ext = "." + (args.format or "csv")
+    outs = [os.path.join(out_dir, os.path.splitext(os.path.basename(f))[0] + ext) for f in inputs]
+    taken = {os.path.normcase(os.path.realpath(f)): f for f in inputs}
+    for out in outs:
+        for p in (out, out + ".certificate.json", os.path.join(out_dir, SUMMARY_NAME)):
+            if os.path.normcase(os.path.realpath(p)) in taken:
+                raise CliError(f"--out-dir {out_dir!r}: writing {p} would overwrite the input "
+                               f"{taken[os.path.normcase(os.path.realpath(p))]!r}; choose another folder"
+                               + (" or --format" if p == out else ""))
+        if os.path.isdir(out_dir):
+            check_writable(out)
+            check_writable(out + ".certificate.json")
+    robot = robot_from_args(args)
+    spec, grid = build_spec(args, robot)
+    _check_path_tolerance(args.path_tolerance)
+    os.makedirs(out_dir, exist_ok=True)
+    jobs = [RetimeJob(robot, spec, grid, f, out, out + ".certificate.json", args.rate, args.path_tolerance)
+            for f, out in zip(inputs, outs)]
+    rows = _run_jobs(jobs, _workers(args.jobs, len(jobs)))
+    for row in rows:
+        for text in row["warnings"]:
+            warnings.warn(text, UserWarning, stacklevel=1)
+    lines = _summary_lines(rows, grid, args.rate)
+    summary = os.path.join(out_dir, SUMMARY_NAME)
+    with atomic_file(summary) as fh:
+        fh.write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    written = sum(r["output"] is not None for r in rows)
+    print(f"wrote {written} trajector{'y' if written == 1 else 'ies'} with {'its' if written == 1 else 'their'} "
+          f"certificate{'' if written == 1 else 's'} to {out_dir}, and the summary {summary}")
+    return max(BATCH_EXIT[r["status"]] for r in rows)
+
+
+def _run_jobs(jobs, workers):
+    """:func:`run_retime_job` of every job, in order: in this process (one worker) or in a spawned process pool."""
+    n = len(jobs)
+    rows = [None] * n
+    label = f"retiming {n} paths" + (f" ({workers} worker processes)" if workers > 1 else "")
+    with progress(label, total=n) as bar:
+        if workers == 1:
+            for i, job in enumerate(jobs):
+                rows[i] = run_retime_job(job)
+                bar.step()
+            return rows
+        import concurrent.futures as cf
+        import multiprocessing
+
+        pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+        try:
+            futures = {pool.submit(run_retime_job, job): i for i, job in enumerate(jobs)}
+            for f in cf.as_completed(futures):
+                rows[futures[f]] = f.result()
+                bar.step()
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+    return rows
+
+
+def _summary_lines(rows, grid, rate):
+    """The summary of several retimes: a heading line and a markdown table, one row per path."""
+    def num(v, fmt):
+        return "-" if not math.isfinite(v) else format(v, fmt)
+
+    def cell(text):
+        return str(text).replace("|", "\\|")
+
+    counts = {s: sum(r["status"] == s for r in rows) for s in BATCH_EXIT}
+    tally = ", ".join(f"{k} {s}" for s, k in counts.items() if k and s != "certified")
+    lines = [f"{counts['certified']} of {len(rows)} paths certified" + (f" ({tally})" if tally else "")
+             + f"; {grid} grid points, output at {rate:g} Hz; durations of the written samples",
+             "",
+             "| input | status | kinematic duration [s] | safe duration [s] | cycle-time loss | worst ratio | output |",
+             "|---|---|---:|---:|---:|---:|---|"]
+    for r in rows:
+        status = r["status"] + (f": {r['message']}" if r["message"] else "")
+        loss = "-" if not math.isfinite(r["cycle_time_loss"]) else f"{100 * r['cycle_time_loss']:+.1f} %"
+        ratio = "-" if math.isnan(r["worst_ratio"]) else _fmt_ratio(r["worst_ratio"])
+        out = os.path.basename(r["output"]) if r["output"] else "-"
+        lines.append("| " + " | ".join(cell(c) for c in (r["input"], status, num(r["kinematic_duration_s"], ".3f"),
+                                                          num(r["duration_s"], ".3f"), loss, ratio, out)) + " |")
+    return lines
 
 
 def cmd_report(args):
@@ -717,7 +1020,7 @@ def cmd_check(args):
     check_writable(args.certificate)
     robot = robot_from_args(args)
     spec, _ = build_spec(args, robot)
-    samples = _read_path(args, robot, timed=True)
+    samples = _read_path(args.path, robot, timed=True)
     import planner
 
     with progress(f"checking {len(samples.q)} samples"):
@@ -773,7 +1076,7 @@ def cmd_replay(args):
     if args.mode is not None or args.human_position is not None or spec.mode != "worst":
         raise CliError("replay: --mode and --human-position do not apply: the override takes the direction "
                        "from each site to each measured human point")
-    samples = _read_path(args, robot, timed=True)
+    samples = _read_path(args.path, robot, timed=True)
     if samples.t[0] < 0:
         raise CliError(f"{args.path}: time must be >= 0 [s], got {float(samples.t[0])!r} in the first sample")
     track = read_human_track(args.human)
@@ -890,6 +1193,13 @@ def _spec_options(p):
                         "0.05 m when it has none)")
 
 
+def _path_tolerance_option(p):
+    p.add_argument("--path-tolerance", dest="path_tolerance", type=positive, metavar="RAD",
+                   help="geometric path within RAD [rad] (infinity-norm in joint space) of the polyline through the "
+                        "waypoints, corners blended: for planner waypoints (sparse, with corners) and for noisy or "
+                        "over-dense samples (smoothed within RAD); > 0 (default: the spline through the waypoints)")
+
+
 def build_parser():
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
@@ -951,13 +1261,33 @@ def build_parser():
     sp.add_argument("--plot", metavar="FILE.png", help="also plot speed [mm/s] against mass [kg]")
     sp.set_defaults(func=cmd_limits)
 
-    sp = sub.add_parser("retime", parents=[common], help="safe time-optimal retiming of a joint path",
-                        description="Retime a joint path (CSV or JSON, positions in rad) under ISO/TS 15066.")
-    sp.add_argument("path", metavar="PATH", help="joint path: CSV (one column per joint [rad], optional t/time [s]) "
-                                                 "or JSON (positions / ROS JointTrajectory points)")
+    sp = sub.add_parser("retime", parents=[common], help="safe time-optimal retiming of joint paths",
+                        description="Retime a joint path (CSV or JSON, positions in rad) under ISO/TS 15066. "
+                                    "Several paths, or a folder of them, are retimed into --out-dir (a trajectory "
+                                    "and its certificate per path, and summary.md, also printed: one row per path); "
+                                    "a path that fails is its row and does not stop the others. Exit status with "
+                                    "--out-dir: 0 every path certified, 1 some path could not be certified, 2 some "
+                                    "input was rejected (bad file or path) or a usage error, 3 an internal error.")
+    sp.add_argument("path", metavar="PATH", nargs="+",
+                    help="joint path: CSV (one column per joint [rad], optional t/time [s]) or JSON (positions / ROS "
+                         "JointTrajectory points); or a folder: its *.csv and *.json files, sorted by name (hidden "
+                         "files, certificates and the trajectories vsensor retime wrote, with their "
+                         "<name>.certificate.json beside them, are skipped). Several paths need --out-dir")
     _spec_options(sp)
     sp.add_argument("--gridpoints", type=grid_int, metavar="N", help="TOPP-RA grid points, >= 3 (default 1000)")
-    sp.add_argument("--out", metavar="FILE", help="trajectory: .csv (t, q, qd, qdd) or .json (ROS JointTrajectory)")
+    _path_tolerance_option(sp)
+    sp.add_argument("--out", metavar="FILE", help="trajectory of one path: .csv (t, q, qd, qdd) or .json "
+                                                  "(ROS JointTrajectory)")
+    sp.add_argument("--out-dir", dest="out_dir", metavar="DIR",
+                    help="for several paths (or a folder): write DIR/<name>.csv per input <name>.csv or <name>.json "
+                         "(format: --format) with DIR/<name>.csv.certificate.json, and DIR/summary.md; created if "
+                         "missing. Two inputs of the same name are refused")
+    sp.add_argument("--format", choices=("csv", "json"),
+                    help="format of the trajectories in --out-dir, whatever the input's: csv (default; t, q, qd, qdd) "
+                         "or json (ROS JointTrajectory); with --out the file name's extension decides")
+    sp.add_argument("--jobs", type=jobs_int, default=1, metavar="N|auto",
+                    help="worker processes for several paths (default 1: one after another; 0 or auto: one per CPU "
+                         "core); the files written are the same for any N")
     sp.add_argument("--rate", type=rate_hz, default=500.0, metavar="HZ", help="output sample rate [Hz] (default 500)")
     sp.add_argument("--certificate", metavar="FILE.json",
                     help="certificate (default: <out>.certificate.json next to --out, one per written file)")
@@ -980,6 +1310,7 @@ def build_parser():
     sp.add_argument("path", metavar="PATH", help="joint path, as for retime (CSV or JSON, positions [rad])")
     _spec_options(sp)
     sp.add_argument("--gridpoints", type=grid_int, metavar="N", help="TOPP-RA grid points, >= 3 (default 1000)")
+    _path_tolerance_option(sp)
     sp.add_argument("--out-dir", dest="out_dir", required=True, metavar="DIR", help="folder for the figures")
     sp.set_defaults(func=cmd_report)
 
@@ -1060,10 +1391,7 @@ def main(argv=None):
     except (ValueError, OSError, yaml_error, TypeError) as exc:
         if debug:
             raise
-        msg = _cli_message(" ".join(str(exc).split()) or type(exc).__name__)
-        if isinstance(exc, OSError) and exc.filename and str(exc.filename) not in msg:
-            msg = f"{msg}: {exc.filename}"
-        sys.stderr.write(f"{PROG}: error: {msg}\n")
+        sys.stderr.write(f"{PROG}: error: {_error_message(exc)}\n")
         return 2
     except Exception as exc:  # never a traceback without --debug
         if debug:
