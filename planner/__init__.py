@@ -10,12 +10,16 @@ of a damped contact, fitted with osqp), :mod:`planner.ssm` (speed and
 separation monitoring), :mod:`planner.engine` (the retime loop, :func:`retime`, :func:`certify`),
 :mod:`planner.toppra_backend` (TOPP-RA with the joint limits), :mod:`planner.sampling` (the dense samples),
 :mod:`planner.sampled` (sampled output as a controller interpolates it),
+:mod:`planner.blend` (paths within a tolerance of the waypoints' polyline, corners blended),
+:mod:`planner.corridor` (that tolerance checked at every sample),
 :mod:`planner.certificate`, :mod:`planner.profiles` (collision quantities along a motion, for figures), :mod:`planner.trajectory` (paths in, timed trajectories out),
 :mod:`planner.ipopt_reference` (the same discrete problem solved by casadi/IPOPT, for comparison),
 :mod:`planner.batch` (:func:`retime_many`: many paths in parallel, one result per path).
 """
 
+from .blend import PathWarning, blended_path, polyline_deviation
 from .certificate import Certificate, certificate_settings
+from .corridor import PathCorridor, PathReport
 from .constraints import MARGIN, Check, GridBound, Points, SafetyConstraint
 from .engine import (CERTIFIED, STATUS, CertificationError, RetimeResult, certify, constraints_of, dense_check,
                      retime)
@@ -35,8 +39,8 @@ from .batch import retime_many  # noqa: E402
 
 __all__ = ["CERTIFIED", "Certificate", "CertificationError", "Check", "GridBound", "HazardReport", "JointLimitConstraint",
            "JointLimitReport", "MARGIN",
-           "MAX_GRIDPOINTS", "MAX_SAMPLES", "PFLConstraint", "Points", "Profiles", "ReferenceResult", "RetimeResult", "STATUS", "SampledOutput",
-           "SafetyConstraint", "SafetySpec", "SdotBound", "SpeedSurrogate", "Trajectory", "as_path", "certificate_settings", "certify", "certify_samples",
-           "check_position_limits", "constraints_of", "dense_check", "fit_speed_surrogate", "hazard_energy", "interpolate_samples", "profiles", "resolve", "retime", "retime_many",
+           "MAX_GRIDPOINTS", "MAX_SAMPLES", "PFLConstraint", "PathCorridor", "PathReport", "PathWarning", "Points", "Profiles", "ReferenceResult", "RetimeResult", "STATUS", "SampledOutput",
+           "SafetyConstraint", "SafetySpec", "SdotBound", "SpeedSurrogate", "Trajectory", "as_path", "blended_path", "certificate_settings", "certify", "certify_samples",
+           "check_position_limits", "constraints_of", "dense_check", "fit_speed_surrogate", "hazard_energy", "interpolate_samples", "polyline_deviation", "profiles", "resolve", "retime", "retime_many",
            "sample_output", "sample_times", "ssm",
            "time_optimal", "time_optimal_reference", "warn_if_no_armature"]

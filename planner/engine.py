@@ -21,15 +21,19 @@ and says where and why.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Callable
 
 import numpy as np
+import toppra as ta
 
 import robots
 
+from .blend import PathWarning, spline_warnings
 from .certificate import Certificate, certificate_settings
+from .corridor import PathCorridor
 from .constraints import MARGIN, Points, interval_factor
 from .joint_limits import JointLimitConstraint, check_position_limits
 from .pfl import PFLConstraint
@@ -42,7 +46,9 @@ __all__ = ["BAD_INPUT", "CERTIFIED", "CertificationError", "RetimeResult", "STAT
            "check_points", "constraints_of", "dense_check", "retime"]
 
 #: How a TOPP-RA trajectory's samples are to be interpolated (recorded in its certificate).
-TOPPRA_INTERPOLATION = ("the geometric path q(s) (toppra spline) at s(t) with constant sddot per TOPP-RA grid "
+TOPPRA_INTERPOLATION = ("the geometric path q(s) (planner.as_path: a toppra spline through the waypoints, or with a "
+                        "path tolerance their polyline with circular corner blends, settings.path) at s(t) with constant sddot per "
+                        "TOPP-RA grid "
                         "interval (toppra ParametrizeConstAccel): planner.Trajectory")
 
 #: Status codes of a :class:`RetimeResult`, as scipy's ``solve_ivp`` reports them.
@@ -286,7 +292,7 @@ def _check_sampling(samples_per_interval, rate):
         raise ValueError(f"rate must be a positive number of Hz, got {rate!r}")
 
 
-def retime(robot, waypoints, safety, *, times=None, gridpoints: int = 1000, velocity_limit=None,
+def retime(robot, waypoints, safety, *, times=None, path_tolerance=None, gridpoints: int = 1000, velocity_limit=None,
            acceleration_limit=None, torque_limit=None, samples_per_interval: int = 10, rate: float = 1000.0,
            max_iterations: int = 20, max_samples: int = MAX_SAMPLES) -> RetimeResult:
     """The fastest trajectory along the path that every safety constraint certifies.
@@ -302,6 +308,15 @@ def retime(robot, waypoints, safety, *, times=None, gridpoints: int = 1000, velo
         ``[spec, planner.ssm.ZoneConstraint(robot, spec, zones)]``.
     times : array_like (M,), optional
         Waypoint time stamps [s] (parametrise the spline only; the timing is recomputed).
+    path_tolerance : float, optional
+        [rad]. The geometric path keeps within this distance (infinity norm in joint space: the largest joint
+        difference) of the polyline through the waypoints at every point: it runs on the straight segments and
+        turns each corner on a circular blend, as a planner's collision-checked path needs; noise and over-dense
+        samples within it are smoothed away (:mod:`planner.blend`). The certificate checks the distance at every
+        dense sample (:class:`planner.corridor.PathCorridor`, entries of kind ``"path"``). Waypoints only.
+        Default None: a cubic spline through every waypoint, the faithful choice for dense samples of a smooth
+        path such as inverse kinematics along a Cartesian line; a :class:`planner.blend.PathWarning` says when
+        that spline leaves the polyline by more than :data:`planner.blend.CORRIDOR_WARNING` or follows noise.
     gridpoints : int
         Number of TOPP-RA grid points (>= 3).
     velocity_limit, acceleration_limit : float or array_like (dof,), optional
@@ -337,9 +352,15 @@ def retime(robot, waypoints, safety, *, times=None, gridpoints: int = 1000, velo
     if (gridpoints - 1) * samples_per_interval + 1 > max_samples:
         raise too_many_samples((gridpoints - 1) * samples_per_interval + 1,
                                f"{gridpoints - 1} grid intervals x {samples_per_interval}", max_samples)
-    path = as_path(waypoints, robot.nq, times)
+    path = as_path(waypoints, robot.nq, times, path_tolerance)
     constraints = constraints_of(robot, safety, JointLimitConstraint(robot, velocity_limit, acceleration_limit,
                                                                      torque_limit))
+    if path_tolerance is not None:
+        constraints = constraints + (PathCorridor(robot, path.waypoints, path.tolerance, path),)
+    elif isinstance(path, ta.SplineInterpolator) and not callable(waypoints) and \
+            not isinstance(waypoints, ta.interpolator.AbstractGeometricPath):
+        for line in spline_warnings(np.asarray(waypoints, float), path):
+            warnings.warn(line, PathWarning, stacklevel=2)
     s0, s1 = path.path_interval
     grid = np.linspace(s0, s1, gridpoints)
     gamma = (grid - s0) / (s1 - s0)

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import toppra as ta
 
+from .blend import blended_path, check_tolerance
+
 
 def _finite_array(name, value, ndim):
     try:
@@ -27,7 +29,7 @@ def _finite_array(name, value, ndim):
     return arr
 
 
-def as_path(path, dof: int, times=None):
+def as_path(path, dof: int, times=None, tolerance=None):
     """A toppra geometric path from a joint path.
 
     Parameters
@@ -40,11 +42,22 @@ def as_path(path, dof: int, times=None):
     times : array_like (M,), optional
         Time stamps [s] of the waypoints (strictly increasing); they only parametrise the geometric
         spline. Without them the spline parameter is the cumulative joint-space distance.
+    tolerance : float, optional
+        Path tolerance [rad], waypoints only: the path keeps within it of the polyline through the waypoints
+        (infinity norm in joint space), its corners blended (:func:`planner.blend.blended_path`; ``times`` are
+        then not needed, the parameter is the arc length). Without it (default) a cubic spline through every
+        waypoint (``toppra.SplineInterpolator``), which suits dense samples of a smooth path (inverse kinematics
+        on a line) but leaves the polyline between sparse waypoints.
 
     Returns
     -------
     toppra.interpolator.AbstractGeometricPath
     """
+    if tolerance is not None:
+        tol = check_tolerance(tolerance)
+        if isinstance(path, ta.interpolator.AbstractGeometricPath) or callable(path):
+            raise ValueError(f"path_tolerance={tol!r} needs waypoints (an array (M, {dof})) to keep to, not a path "
+                             f"object or a callable")
     if isinstance(path, ta.interpolator.AbstractGeometricPath):
         if path.dof != dof:
             raise ValueError(f"path has {path.dof} dof, the robot {dof}")
@@ -60,6 +73,8 @@ def as_path(path, dof: int, times=None):
         raise ValueError(f"waypoints have {q.shape[1]} columns, the robot has {dof} dof")
     if q.shape[0] < 2:
         raise ValueError(f"need at least 2 waypoints, got {q.shape[0]}")
+    if tolerance is not None:
+        return blended_path(q, tol)
     steps = np.linalg.norm(np.diff(q, axis=0), axis=1)
     if times is not None:
         ss = _finite_array("times", times, 1)

@@ -1,0 +1,401 @@
+"""Joint paths that stay within a tolerance of the polyline through their waypoints.
+
+A sampling planner (OMPL's RRTConnect, say) returns waypoints joined by straight segments in joint space, and
+only those segments were checked for collisions. A spline through the waypoints leaves that corridor between
+sparse waypoints. :func:`blended_path` keeps it: the path runs on the segments and turns each corner on a
+circular arc in joint space, as the time-optimal path parameterisation of Kunz and Stilman does (T. Kunz,
+M. Stilman, "Time-optimal trajectory generation for path following with bounded acceleration and velocity",
+Robotics: Science and Systems VIII, 2012; the parameterisation MoveIt uses), with the arc sized so that every
+point of the path is within ``tolerance`` of the polyline in the joint-space infinity norm (the largest joint
+difference).
+
+How the corridor is kept
+------------------------
+* **Corners.** At waypoint ``c`` between unit directions ``u1`` (in) and ``u2`` (out), turning angle
+  ``alpha``, an arc of radius ``r`` touches the segments at ``c - L u1`` and ``c + L u2``,
+  ``L = r tan(alpha / 2)``. The arc's shape relative to ``c`` scales with ``r``, so every point of it is at most
+  ``r g`` from the two segments (infinity norm), ``g`` the largest distance of the unit arc's points to them
+  (exact distances, :func:`segment_distance`, on 257 points of the arc, a smooth function of the angle). ``r``
+  is the largest radius with ``r g <= 0.9 tolerance`` and ``L`` at most half of either segment (blends never
+  overlap).
+* **Noise and over-dense input.** Before blending, waypoints the polyline does not need are dropped
+  (Ramer-Douglas-Peucker in the infinity norm: a waypoint stays when it is more than ``0.45 tolerance`` from
+  the segment joining its kept neighbours). Noise below that level and the many points of a dense IK sampling
+  go; the corners of the path stay.
+* **Check.** When waypoints were dropped, the built path is sampled along its length every ``tolerance / 10``
+  and its distance to the original polyline (:func:`polyline_deviation`, an upper bound) is checked; since the
+  path has unit speed in the Euclidean norm, no point between samples can be more than half a spacing further.
+  Over ``0.95 tolerance`` and the simplification is halved and the path rebuilt; without simplification the
+  corner bound alone holds.
+  The retime's certificate checks the same distance at every dense sample
+  (:class:`planner.corridor.PathCorridor`).
+
+The path is parametrised by its Euclidean arc length in joint space [rad]: ``|dq/ds| = 1``, ``d2q/ds2`` is 0
+on the segments and ``1/r`` in magnitude on the arcs (it steps at the junctions; TOPP-RA and the dense check
+see the steps).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import toppra as ta
+from scipy.spatial import cKDTree
+
+__all__ = ["BLEND_SHARE", "CORRIDOR_WARNING", "SIMPLIFY_SHARE", "BlendedPath", "PathWarning", "blended_path",
+           "check_tolerance", "polyline_deviation", "segment_distance", "simplify", "spline_warnings"]
+
+#: Share of the tolerance a corner's arc may use (distance of every arc point from its corner).
+BLEND_SHARE = 0.9
+#: Share of the tolerance the simplification may drop waypoints within.
+SIMPLIFY_SHARE = 0.45
+#: Largest sampled distance of the built path to the polyline it accepts, as a share of the tolerance.
+ACCEPT_SHARE = 0.95
+_ARC_POINTS = 257
+_CHUNK = 4096
+
+
+def check_tolerance(tolerance) -> float:
+    """``tolerance`` as a float [rad], or ``ValueError`` naming it unless a finite number > 0."""
+    if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float, np.integer, np.floating)):
+        raise ValueError(f"path_tolerance must be a number of radians > 0, got {tolerance!r}")
+    tol = float(tolerance)
+    if not (tol > 0 and math.isfinite(tol)):
+        raise ValueError(f"path_tolerance must be a finite number of radians > 0, got {tolerance!r}")
+    return tol
+
+
+def segment_distance(x, a, b) -> np.ndarray:
+    """Exact infinity-norm distance of points to segments, pair by pair.
+
+    Parameters
+    ----------
+    x, a, b : array_like, shape (n, dof)
+        Points and the end points of their segments [rad].
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        ``min over t in [0, 1] of max_j |x_j - a_j - t (b_j - a_j)|``. The function of ``t`` is convex and
+        piecewise linear, so its minimum is at an end (``t = 0, 1``), where one term vanishes, or where two terms
+        are equal; all those ``t`` are evaluated.
+    """
+    x, a, b = (np.atleast_2d(np.asarray(v, float)) for v in (x, a, b))
+    n, dof = x.shape
+    out = np.empty(n)
+    j, k = np.triu_indices(dof, 1)
+    for lo in range(0, n, _CHUNK):
+        c = x[lo:lo + _CHUNK] - a[lo:lo + _CHUNK]
+        e = b[lo:lo + _CHUNK] - a[lo:lo + _CHUNK]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.concatenate([np.zeros((c.shape[0], 1)), np.ones((c.shape[0], 1)), c / e,
+                                (c[:, j] - c[:, k]) / (e[:, j] - e[:, k]),
+                                (c[:, j] + c[:, k]) / (e[:, j] + e[:, k])], axis=1)
+        t = np.clip(np.nan_to_num(t, nan=0.0, posinf=1.0, neginf=0.0), 0.0, 1.0)
+        f = np.max(np.abs(c[:, None, :] - t[:, :, None] * e[:, None, :]), axis=2)
+        out[lo:lo + _CHUNK] = f.min(axis=1)
+    return out
+
+
+def _distinct(waypoints) -> np.ndarray:
+    w = np.asarray(waypoints, float)
+    keep = np.r_[True, np.max(np.abs(np.diff(w, axis=0)), axis=1) > 1e-12]
+    return w[keep]
+
+
+def polyline_deviation(q, waypoints, resolution: float | None = None) -> np.ndarray:
+    """Infinity-norm distance of configurations to the polyline through ``waypoints`` (an upper bound).
+
+    Parameters
+    ----------
+    q : array_like, shape (n, dof)
+        Configurations [rad].
+    waypoints : array_like, shape (M, dof)
+        The polyline's vertices [rad], M >= 2.
+    resolution : float, optional
+        Spacing [rad] (infinity norm) of the points the polyline is sampled at to find each configuration's
+        nearest segments; default 1e-4 rad, at least the polyline's infinity-norm length / 200 000.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        Per configuration, the smaller of its distance to the nearest sample of the polyline and its exact
+        distance (:func:`segment_distance`) to that sample's segment and its two neighbours: never below
+        the true distance, above it by at most ``resolution / 2``.
+    """
+    q = np.atleast_2d(np.asarray(q, float))
+    w = _distinct(waypoints)
+    if w.shape[0] < 2:
+        return np.max(np.abs(q - w[0]), axis=1)
+    steps = np.max(np.abs(np.diff(w, axis=0)), axis=1)
+    step = max(1e-4 if resolution is None else float(resolution), steps.sum() / 2e5)
+    counts = np.maximum(np.ceil(steps / step).astype(int), 1)
+    seg = np.repeat(np.arange(steps.size), counts)
+    frac = np.concatenate([np.arange(c) / c for c in counts])
+    pts = np.vstack([w[seg] + frac[:, None] * (w[seg + 1] - w[seg]), w[-1:]])
+    seg = np.r_[seg, steps.size - 1]
+    upper, nearest = cKDTree(pts).query(q, p=np.inf)
+    best = np.asarray(upper, float)
+    for off in (-1, 0, 1):
+        k = np.clip(seg[nearest] + off, 0, steps.size - 1)
+        best = np.minimum(best, segment_distance(q, w[k], w[k + 1]))
+    return best
+
+
+def simplify(waypoints, epsilon: float) -> np.ndarray:
+    """Indices of the waypoints a polyline keeps when simplified within ``epsilon`` [rad] (infinity norm).
+
+    Ramer-Douglas-Peucker: between two kept waypoints, the one farthest from their segment is kept if it is more
+    than ``epsilon`` from it, recursively. Returns a sorted int array (M_kept,) holding 0 and M - 1.
+    """
+    w = np.asarray(waypoints, float)
+    m = w.shape[0]
+    keep = np.zeros(m, dtype=bool)
+    keep[[0, m - 1]] = True
+    if epsilon <= 0 or m <= 2:
+        return np.arange(m)
+    stack = [(0, m - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j - i < 2:
+            continue
+        inner = np.arange(i + 1, j)
+        d = segment_distance(w[inner], np.broadcast_to(w[i], (inner.size, w.shape[1])),
+                             np.broadcast_to(w[j], (inner.size, w.shape[1])))
+        k = int(np.argmax(d))
+        if d[k] > epsilon:
+            keep[inner[k]] = True
+            stack += [(i, inner[k]), (inner[k], j)]
+    return np.nonzero(keep)[0]
+
+
+@dataclass(frozen=True, eq=False)
+class _Pieces:
+    start: np.ndarray   # (P,) arc length at each piece's start [rad]
+    length: np.ndarray  # (P,)
+    arc: np.ndarray     # (P,) bool
+    origin: np.ndarray  # (P, dof): line start point, or arc centre
+    x: np.ndarray       # (P, dof): line direction, or arc start radius direction
+    y: np.ndarray       # (P, dof): arc start tangent (unused on lines)
+    radius: np.ndarray  # (P,) (inf on lines)
+
+
+def _corner(c, u1, u2, tol_b, half_in, half_out):
+    """(L, r, centre, x) of the blend at corner ``c``; L = 0 when the corner is straight."""
+    cos_a = float(np.clip(u1 @ u2, -1.0, 1.0))
+    alpha = math.acos(cos_a)
+    if alpha < 1e-9:
+        return 0.0, math.inf, None, None, 0.0
+    b = (u2 - u1) / np.linalg.norm(u2 - u1)
+    # unit-radius arc relative to its corner: centre offset b / cos(alpha/2), start point -tan(alpha/2) u1
+    tan_h = math.tan(alpha / 2.0)
+    off = b / math.cos(alpha / 2.0)
+    x = -tan_h * u1 - off
+    th = np.linspace(0.0, alpha, _ARC_POINTS)
+    pts = off[None, :] + np.cos(th)[:, None] * x[None, :] + np.sin(th)[:, None] * u1[None, :]
+    zero = np.zeros_like(pts)
+    # distance of the unit arc's points to the two segments within 2 tan(alpha/2) of the corner (the real ones are
+    # at least that long, L <= half of each): an upper bound of the arc's distance to the polyline, linear in r
+    g = float(np.max(np.minimum(segment_distance(pts, zero, np.broadcast_to(-2.0 * tan_h * u1, pts.shape)),
+                                segment_distance(pts, zero, np.broadcast_to(2.0 * tan_h * u2, pts.shape)))))
+    L = min(tol_b / g * tan_h, half_in, half_out)
+    r = L / tan_h
+    return L, r, c + r * off, x, r * g
+
+
+class _Reversal(ValueError):
+    pass
+
+
+def _build(w, tolerance):
+    d = np.diff(w, axis=0)
+    ell = np.linalg.norm(d, axis=1)
+    u = d / ell[:, None]
+    m = w.shape[0]
+    for i in range(1, m - 1):
+        if u[i - 1] @ u[i] < -1.0 + 1e-12:
+            raise _Reversal(f"the path reverses at waypoint {i} (the segments before and after it point in opposite "
+                             f"directions), which no corner blend can turn; split the path there")
+    corners = [_corner(w[i], u[i - 1], u[i], BLEND_SHARE * tolerance, ell[i - 1] / 2.0, ell[i] / 2.0)
+               for i in range(1, m - 1)]
+    bound = max([cn[4] for cn in corners], default=0.0)
+    Ls = [0.0] + [cn[0] for cn in corners] + [0.0]
+    start, length, arc, origin, xs, ys, radius = [], [], [], [], [], [], []
+    s = 0.0
+    for i in range(m - 1):
+        a = w[i] + Ls[i] * u[i]
+        run = ell[i] - Ls[i] - Ls[i + 1]
+        if run > 1e-15:
+            start.append(s); length.append(run); arc.append(False); origin.append(a); xs.append(u[i])
+            ys.append(u[i]); radius.append(math.inf)
+            s += run
+        if i + 1 < m - 1:
+            L, r, centre, x, _ = corners[i]
+            if L > 0:
+                alpha = math.acos(float(np.clip(u[i] @ u[i + 1], -1.0, 1.0)))
+                start.append(s); length.append(r * alpha); arc.append(True); origin.append(centre); xs.append(x)
+                ys.append(u[i]); radius.append(r)
+                s += r * alpha
+    pieces = _Pieces(np.array(start), np.array(length), np.array(arc), np.array(origin), np.array(xs), np.array(ys),
+                     np.array(radius))
+    return pieces, bound
+
+
+class BlendedPath(ta.interpolator.AbstractGeometricPath):
+    """Straight segments between waypoints, corners turned on circular arcs (see the module docstring).
+
+    A toppra geometric path: ``path(s, order)`` for ``order`` 0, 1, 2 gives q [rad], dq/ds and d2q/ds2 at path
+    positions ``s`` (arc length [rad], in ``path.path_interval``), shape (len(s), dof) (or (dof,) for a scalar).
+
+    Attributes
+    ----------
+    waypoints : numpy.ndarray, shape (M, dof)
+        The polyline the path keeps to (duplicates removed).
+    kept : numpy.ndarray, shape (K,)
+        Indices into ``waypoints`` of the corners the path turns (the rest were within the simplification).
+    tolerance : float
+        The path tolerance [rad] (infinity norm).
+    max_deviation : float
+        Upper bound [rad] of the path's distance to the polyline: with every waypoint kept, the largest corner
+        bound ``r g``; after a simplification, the build check's largest sampled distance plus half its spacing.
+    """
+
+    def __init__(self, waypoints, kept, tolerance, pieces: _Pieces, max_deviation):
+        self._w = waypoints
+        self.kept = kept
+        self.tolerance = tolerance
+        self._p = pieces
+        self.max_deviation = max_deviation
+        self._end = float(pieces.start[-1] + pieces.length[-1])
+
+    @property
+    def waypoints(self):
+        return self._w
+
+    @property
+    def dof(self) -> int:
+        return self._w.shape[1]
+
+    @property
+    def path_interval(self):
+        return np.array([0.0, self._end])
+
+    def __call__(self, path_positions, order: int = 0):
+        scalar = np.ndim(path_positions) == 0
+        s = np.clip(np.atleast_1d(np.asarray(path_positions, float)), 0.0, self._end)
+        p = self._p
+        k = np.clip(np.searchsorted(p.start, s, side="right") - 1, 0, p.start.size - 1)
+        sig = np.minimum(s - p.start[k], p.length[k])[:, None]
+        arc = p.arc[k][:, None]
+        r = np.where(arc[:, 0], p.radius[k], 1.0)[:, None]
+        th = sig / r
+        O, X, Y = p.origin[k], p.x[k], p.y[k]
+        if order == 0:
+            out = np.where(arc, O + r * (np.cos(th) * X + np.sin(th) * Y), O + sig * X)
+        elif order == 1:
+            out = np.where(arc, -np.sin(th) * X + np.cos(th) * Y, X)
+        elif order == 2:
+            out = np.where(arc, -(np.cos(th) * X + np.sin(th) * Y) / r, 0.0)
+        else:
+            raise ValueError(f"order must be 0, 1 or 2, got {order!r}")
+        return out[0] if scalar else out
+
+    def describe(self) -> dict:
+        """What the certificate records of the path: kind, tolerance [rad], waypoints and corners kept."""
+        return {"kind": "polyline through the waypoints with circular corner blends (Kunz and Stilman 2012)",
+                "tolerance_rad": self.tolerance, "waypoints": int(self._w.shape[0]),
+                "corners_kept": int(max(self.kept.size - 2, 0)), "max_deviation_bound_rad": self.max_deviation,
+                "parameter": "Euclidean arc length in joint space [rad]"}
+
+
+def blended_path(waypoints, tolerance) -> BlendedPath:
+    """The path through ``waypoints`` (M, dof) [rad] that stays within ``tolerance`` [rad] of their polyline.
+
+    See the module docstring. Raises ``ValueError`` for a bad tolerance, fewer than two distinct waypoints, or a
+    path that reverses at a waypoint.
+    """
+    tol = check_tolerance(tolerance)
+    w = _distinct(waypoints)
+    if w.shape[0] < 2:
+        raise ValueError("need at least 2 distinct waypoints (all given are equal)")
+    eps = SIMPLIFY_SHARE * tol
+    while True:
+        kept = simplify(w, eps) if eps > 0 else np.arange(w.shape[0])
+        try:
+            pieces, bound = _build(w[kept], tol)
+        except _Reversal:
+            if kept.size == w.shape[0]:
+                raise
+            eps = eps / 2.0 if eps > tol * 1e-3 else 0.0  # the simplification made a reversal: drop less
+            continue
+        if kept.size == w.shape[0]:
+            # nothing dropped: every point is on a segment or within its corner's bound of them
+            return BlendedPath(w, kept, tol, pieces, bound)
+        dev, spacing = _sampled_deviation(BlendedPath(w, kept, tol, pieces, bound), w, tol)
+        if dev + spacing / 2.0 <= ACCEPT_SHARE * tol:
+            return BlendedPath(w, kept, tol, pieces, dev + spacing / 2.0)
+        eps = eps / 2.0 if eps > tol * 1e-3 else 0.0
+
+
+def _sampled_deviation(path: BlendedPath, w, tol) -> tuple[float, float]:
+    """(largest distance [rad] of the path's samples to the polyline, the samples' spacing [rad])."""
+    s0, s1 = path.path_interval
+    n = int(min(max(math.ceil((s1 - s0) / (tol / 10.0)) + 1, 64), 400_000))
+    s = np.linspace(s0, s1, n)
+    return float(np.max(polyline_deviation(path(s), w, resolution=tol / 100.0))), (s1 - s0) / (n - 1)
+
+
+#: A spline through the waypoints further than this [rad] from their polyline is reported
+#: (:func:`spline_warnings`).
+CORRIDOR_WARNING = 0.01
+
+
+class PathWarning(UserWarning):
+    """The spline through the waypoints leaves their polyline, or follows noise in them (see
+    :func:`spline_warnings`)."""
+
+
+def spline_warnings(waypoints, path) -> list[str]:
+    """What a caller should know about a spline ``path`` through ``waypoints`` (M, dof) [rad], one line each.
+
+    * **Corridor**: the spline is sampled at 8 points inside every segment and their largest distance to the
+      polyline (:func:`polyline_deviation`) compared with :data:`CORRIDOR_WARNING`.
+    * **Noise**: with 10 or more waypoints, consecutive second differences ``d_i = w_{i+1} - 2 w_i + w_{i-1}``
+      of a smooth path point the same way (correlation near +1); of independent noise they anticorrelate
+      (-2/3). The waypoints are reported as noisy when the correlation is below -0.3 and the spline's largest
+      curvature times the path length exceeds 50 (a smooth joint path turns by a few radians, not by tens).
+
+    Returns an empty list when neither applies.
+    """
+    w = np.asarray(waypoints, float)
+    out = []
+    ss = np.asarray(path.ss_waypoints if hasattr(path, "ss_waypoints") else np.linspace(*path.path_interval, len(w)))
+    if w.shape[0] >= 2 and ss.size == w.shape[0]:
+        f = (np.arange(1, 9) / 9.0)
+        s = (ss[:-1, None] + f[None, :] * np.diff(ss)[:, None]).ravel()
+        seg = np.repeat(np.arange(w.shape[0] - 1), f.size)
+        d = polyline_deviation(path(s), w)
+        k = int(np.argmax(d))
+        if d[k] > CORRIDOR_WARNING:
+            out.append(f"the spline through the {w.shape[0]} waypoints leaves their polyline by up to {d[k]:.3g} rad "
+                       f"(between waypoints {seg[k]} and {seg[k] + 1}); if the straight segments matter (a planner's "
+                       f"collision-checked path), pass path_tolerance to keep within a corridor around them")
+    if w.shape[0] >= 10:
+        d2 = w[2:] - 2.0 * w[1:-1] + w[:-2]
+        power = float(np.sum(d2 * d2))
+        if power > 0:
+            rho = float(np.sum(d2[1:] * d2[:-1])) / power
+            length = float(np.sum(np.linalg.norm(np.diff(w, axis=0), axis=1)))
+            kappa = float(np.max(np.linalg.norm(path(ss, 2), axis=1) / np.maximum(
+                np.linalg.norm(path(ss, 1), axis=1) ** 2, 1e-300)))
+            if rho < -0.3 and kappa * length > 50.0:
+                sigma = math.sqrt(power / d2.size / 6.0)
+                h = length / (w.shape[0] - 1)
+                e = 10.0 ** math.floor(math.log10(4.0 * sigma))
+                hint = math.ceil(4.0 * sigma / e) * e  # 4 sigma rounded up to one significant digit
+                out.append(f"the {w.shape[0]} waypoints zig-zag like noise of about {sigma:.2g} rad on a spacing of "
+                           f"{h:.2g} rad: the spline through them follows it (curvature up to {kappa:.3g} per rad), "
+                           f"which slows the motion; pass path_tolerance (e.g. {hint:.1g} rad) to smooth within it")
+    return out
