@@ -44,7 +44,7 @@ import numpy as np
 import toppra as ta
 from scipy.spatial import cKDTree
 
-__all__ = ["BLEND_SHARE", "CORRIDOR_WARNING", "SIMPLIFY_SHARE", "BlendedPath", "PathWarning", "blended_path",
+__all__ = ["BLEND_SHARE", "CORRIDOR_WARNING", "SIMPLIFY_SHARE", "BlendedPath", "PathWarning", "Polyline", "blended_path",
            "check_tolerance", "polyline_deviation", "segment_distance", "simplify", "spline_warnings"]
 
 #: Share of the tolerance a corner's arc may use (distance of every arc point from its corner).
@@ -105,6 +105,68 @@ def _distinct(waypoints) -> np.ndarray:
     return w[keep]
 
 
+class Polyline:
+    """The polyline through ``waypoints`` (M, dof) [rad], sampled for nearest-point queries.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (M, dof)
+        Its vertices [rad]; consecutive duplicates are dropped.
+    resolution : float, optional
+        Spacing [rad] (infinity norm) of the points the polyline is sampled at (a ``scipy.spatial.cKDTree`` of
+        them finds each configuration's nearest); default 1e-4 rad, at least the polyline's infinity-norm
+        length / 200 000.
+    """
+
+    def __init__(self, waypoints, resolution: float | None = None):
+        w = _distinct(waypoints)
+        self.waypoints = w
+        self.resolution = 0.0 if w.shape[0] < 2 else max(
+            1e-4 if resolution is None else float(resolution), np.max(np.abs(np.diff(w, axis=0)), axis=1).sum() / 2e5)
+        self._tree = self._seg = None
+
+    def __getstate__(self):
+        return {"waypoints": self.waypoints, "resolution": self.resolution}  # the tree is rebuilt when needed
+
+    def __setstate__(self, state):
+        self.__dict__.update(state, _tree=None, _seg=None)
+
+    def _sampled(self):
+        if self._tree is None:
+            w = self.waypoints
+            steps = np.max(np.abs(np.diff(w, axis=0)), axis=1)
+            counts = np.maximum(np.ceil(steps / self.resolution).astype(int), 1)
+            seg = np.repeat(np.arange(steps.size), counts)
+            frac = (np.arange(seg.size) - np.repeat(np.cumsum(counts) - counts, counts)) / np.repeat(counts, counts)
+            pts = np.vstack([w[seg] + frac[:, None] * (w[seg + 1] - w[seg]), w[-1:]])
+            self._seg = np.r_[seg, steps.size - 1]
+            self._tree = cKDTree(pts)
+        return self._tree, self._seg
+
+    def deviation(self, q, exact_within: float | None = None) -> np.ndarray:
+        """Infinity-norm distance [rad] (n,) of configurations ``q`` (n, dof) to the polyline (an upper bound).
+
+        Per configuration, the smaller of its distance to the nearest sample of the polyline and its exact distance
+        (:func:`segment_distance`) to that sample's segment and its two neighbours: never below the true distance,
+        above it by at most ``resolution / 2``. With ``exact_within`` [rad], the exact distances are computed only
+        for the configurations whose sample distance is within that of the largest (those that decide the
+        maximum); the others keep the sample distance.
+        """
+        q = np.atleast_2d(np.asarray(q, float))
+        w = self.waypoints
+        if w.shape[0] < 2:
+            return np.max(np.abs(q - w[0]), axis=1)
+        tree, seg = self._sampled()
+        upper, nearest = tree.query(q, p=np.inf)
+        best = np.asarray(upper, float).copy()
+        idx = np.arange(q.shape[0]) if exact_within is None else np.nonzero(best >= best.max() - exact_within)[0]
+        last = w.shape[0] - 2
+        for off in (-1, 0, 1):
+            k = np.clip(seg[nearest[idx]] + off, 0, last)
+            best[idx] = np.minimum(best[idx], segment_distance(q[idx], w[k], w[k + 1]))
+        return best
+
+
 def polyline_deviation(q, waypoints, resolution: float | None = None) -> np.ndarray:
     """Infinity-norm distance of configurations to the polyline through ``waypoints`` (an upper bound).
 
@@ -113,35 +175,16 @@ def polyline_deviation(q, waypoints, resolution: float | None = None) -> np.ndar
     q : array_like, shape (n, dof)
         Configurations [rad].
     waypoints : array_like, shape (M, dof)
-        The polyline's vertices [rad], M >= 2.
+        The polyline's vertices [rad].
     resolution : float, optional
-        Spacing [rad] (infinity norm) of the points the polyline is sampled at to find each configuration's
-        nearest segments; default 1e-4 rad, at least the polyline's infinity-norm length / 200 000.
+        As in :class:`Polyline` (default 1e-4 rad).
 
     Returns
     -------
     numpy.ndarray, shape (n,)
-        Per configuration, the smaller of its distance to the nearest sample of the polyline and its exact
-        distance (:func:`segment_distance`) to that sample's segment and its two neighbours: never below
-        the true distance, above it by at most ``resolution / 2``.
+        :meth:`Polyline.deviation`: never below the true distance, above it by at most ``resolution / 2``.
     """
-    q = np.atleast_2d(np.asarray(q, float))
-    w = _distinct(waypoints)
-    if w.shape[0] < 2:
-        return np.max(np.abs(q - w[0]), axis=1)
-    steps = np.max(np.abs(np.diff(w, axis=0)), axis=1)
-    step = max(1e-4 if resolution is None else float(resolution), steps.sum() / 2e5)
-    counts = np.maximum(np.ceil(steps / step).astype(int), 1)
-    seg = np.repeat(np.arange(steps.size), counts)
-    frac = np.concatenate([np.arange(c) / c for c in counts])
-    pts = np.vstack([w[seg] + frac[:, None] * (w[seg + 1] - w[seg]), w[-1:]])
-    seg = np.r_[seg, steps.size - 1]
-    upper, nearest = cKDTree(pts).query(q, p=np.inf)
-    best = np.asarray(upper, float)
-    for off in (-1, 0, 1):
-        k = np.clip(seg[nearest] + off, 0, steps.size - 1)
-        best = np.minimum(best, segment_distance(q, w[k], w[k + 1]))
-    return best
+    return Polyline(waypoints, resolution).deviation(q)
 
 
 def simplify(waypoints, epsilon: float) -> np.ndarray:
@@ -344,7 +387,8 @@ def _sampled_deviation(path: BlendedPath, w, tol) -> tuple[float, float]:
     s0, s1 = path.path_interval
     n = int(min(max(math.ceil((s1 - s0) / (tol / 10.0)) + 1, 64), 400_000))
     s = np.linspace(s0, s1, n)
-    return float(np.max(polyline_deviation(path(s), w, resolution=tol / 100.0))), (s1 - s0) / (n - 1)
+    d = Polyline(w, resolution=tol / 100.0).deviation(path(s), exact_within=tol / 50.0)
+    return float(np.max(d)), (s1 - s0) / (n - 1)
 
 
 #: A spline through the waypoints further than this [rad] from their polyline is reported

@@ -3,8 +3,8 @@
 A retime with ``path_tolerance`` (:func:`planner.retime`) runs on a :func:`planner.blend.blended_path` and adds a
 :class:`PathCorridor` to its constraints, so its certificate checks, at every dense sample it checks for the safety
 limits (and the CLI's written samples at every stamp and 1 ms tick), the infinity-norm distance in joint space of
-the configuration to the polyline through the waypoints (:func:`planner.blend.polyline_deviation`, an upper
-bound within ``tolerance / 200`` of the exact distance). The corridor does not limit the path speed: its grid
+the configuration to the polyline through the waypoints (:class:`planner.blend.Polyline`, an upper bound
+within ``tolerance / 200`` of the exact distance). The corridor does not limit the path speed: its grid
 bound is ``inf``, and a sample outside it is a failure no slowing down removes.
 """
 
@@ -15,7 +15,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .blend import check_tolerance, polyline_deviation
+from .blend import Polyline, check_tolerance
 from .constraints import Check, GridBound, Points
 
 __all__ = ["PathCorridor", "PathReport"]
@@ -84,10 +84,13 @@ class PathCorridor:
         self.tolerance = check_tolerance(tolerance)
         self.path = path
         self.robot = robot
+        self._polyline = Polyline(self.waypoints, resolution=self.tolerance / 100.0)
 
     def deviation(self, q) -> np.ndarray:
-        """Distance [rad] (n,) of configurations ``q`` (n, dof) to the polyline (an upper bound)."""
-        return polyline_deviation(q, self.waypoints, resolution=self.tolerance / 100.0)
+        """Distance [rad] (n,) of configurations ``q`` (n, dof) to the polyline: an upper bound, within
+        ``tolerance / 200`` of the exact distance, exact (:func:`planner.blend.segment_distance` to the nearest
+        segments) for those within ``tolerance / 100`` of the largest."""
+        return self._polyline.deviation(q, exact_within=self.tolerance / 100.0)
 
     def grid_bound(self, points: Points) -> GridBound:
         return GridBound(np.full(points.q.shape[0], np.inf), lambda i: "nothing limits the speed for the corridor")

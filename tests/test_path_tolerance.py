@@ -266,3 +266,14 @@ def test_retime_warns_once_per_problem_and_not_with_a_tolerance(ur5):
     with warnings.catch_warnings():
         warnings.simplefilter("error", PathWarning)
         planner.retime(ur5, CORNERS, SPEC, path_tolerance=0.01, gridpoints=100)
+
+
+def test_polyline_pickles_without_its_tree():
+    from planner.blend import Polyline
+
+    line = Polyline(CORNERS, resolution=1e-4)
+    q = CORNERS[:-1] + 0.3 * np.diff(CORNERS, axis=0) + 0.01
+    before = line.deviation(q)
+    blob = pickle.dumps(line)
+    assert len(blob) < 10_000  # the sampled points (tens of thousands) are not shipped
+    assert np.array_equal(pickle.loads(blob).deviation(q), before)
