@@ -2,7 +2,8 @@
 
 Units are SI inside; the tables also show N/cm^2 and mm. Bad input gives one line
 ``vsensor: error: ...`` on stderr and exit status 2; ``vsensor check`` exits 1 when the trajectory
-fails the check; ``--debug`` (before or after the command) re-raises with the traceback.
+fails the check, ``vsensor retime`` on several paths 1 when some path could not be certified (2 when some
+input was rejected); ``--debug`` (before or after the command) re-raises with the traceback.
 """
 
 from __future__ import annotations
@@ -1205,7 +1206,8 @@ def build_parser():
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                         help="show the full traceback on errors")
     p = _Parser(prog=PROG, description="Virtual collision sensor and ISO/TS 15066 safe retiming.",
-                epilog="Exit status: 0 ok, 1 check failed, 2 bad input or usage, 3 internal error.")
+                epilog="Exit status: 0 ok, 1 check failed (retime on several paths: some path not certifiable), "
+                       "2 bad input or usage, 3 internal error.")
     p.add_argument("--debug", action="store_true", default=False, help="show the full traceback on errors")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
