@@ -234,7 +234,8 @@ def retime(robot, waypoints, spec: SafetySpec, zones, *, separation: SeparationM
     pfl : bool
         True (default): combined SSM + PFL. False: SSM only (``v_PFL = 0``, stop before contact).
     **retime_kwargs
-        ``times``, ``gridpoints``, joint limits, sampling, ``max_iterations``, as in :func:`planner.retime`.
+        ``times``, ``path_tolerance`` (keep within it of the waypoints' polyline, checked at every sample),
+        ``gridpoints``, joint limits, sampling, ``max_iterations``, as in :func:`planner.retime`.
 
     Returns
     -------
