@@ -62,28 +62,29 @@ def site_quantities(robot, q, qd, site_name):
     site = robot.sites[site_name]
     fid = model.getFrameId(site.frame)
     n = q.shape[0]
-    axis = np.empty((n, 3))
-    lam_inv = np.empty((n, 3, 3))
-    vel = np.empty((n, 3))
-    for k in range(n):
-        M = pin.crba(model, data, q[k])
-        M = np.triu(M) + np.triu(M, 1).T  # crba fills the upper triangle only; armature is already on its diagonal
-        J = pin.computeFrameJacobian(model, data, q[k], fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-        R = pin.updateFramePlacement(model, data, fid).rotation  # joint placements from computeFrameJacobian
-        a = R @ site.axis
-        axis[k] = a / np.linalg.norm(a)
-        lam_inv[k] = J @ np.linalg.solve(M, J.T)
-        vel[k] = J @ qd[k]
+    M = np.empty((n, model.nv, model.nv))
+    J = np.empty((n, 3, model.nv))
+    R = np.empty((n, 3, 3))
+    for k in range(n):  # pinocchio per sample; the linear algebra below is batched over the samples
+        M[k] = pin.crba(model, data, q[k])
+        J[k] = pin.computeFrameJacobian(model, data, q[k], fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        R[k] = pin.updateFramePlacement(model, data, fid).rotation  # joint placements from computeFrameJacobian
+    M = np.triu(M) + np.swapaxes(np.triu(M, 1), 1, 2)  # crba fills the upper triangle only; armature is already on its diagonal
+    a = R @ site.axis
+    axis = a / np.linalg.norm(a, axis=1, keepdims=True)
+    lam_inv = J @ np.linalg.solve(M, np.swapaxes(J, 1, 2))
+    vel = np.einsum("nij,nj->ni", J, np.asarray(qd, float))
     return axis, lam_inv, vel
 
 
-def worst_direction_scan(axis, lam_inv, vel, human_mass, n_angles=N_ANGLES, chunk=4000):
+def worst_direction_scan(axis, lam_inv, vel, human_mass, n_angles=N_ANGLES, chunk=500):
     """Brute-force worst direction: maximise 1/2 mu(u) (u.v)^2 over n_angles directions u perpendicular to the axis.
 
     Returns the robot effective mass m(u) [kg], the normal speed |u.v| [m/s] and the energy [J] at the best
     scanned direction (a lower bound of the true maximum energy)."""
     theta = np.arange(n_angles) * (math.pi / n_angles)  # u and -u give the same energy
     c, s = np.cos(theta), np.sin(theta)
+    cc, cs2, ss = c * c, 2 * c * s, s * s
     e1, e2 = plane_basis(axis)
     inv_mh = 0.0 if math.isinf(human_mass) else 1.0 / human_mass
     n = axis.shape[0]
@@ -95,9 +96,14 @@ def worst_direction_scan(axis, lam_inv, vel, human_mass, n_angles=N_ANGLES, chun
         a11 = np.einsum("ni,nij,nj->n", E1, L, E1)
         a12 = np.einsum("ni,nij,nj->n", E1, L, E2)
         a22 = np.einsum("ni,nij,nj->n", E2, L, E2)
-        uv = b1[:, None] * c + b2[:, None] * s  # (n, angles)
-        uLu = a11[:, None] * c * c + 2 * a12[:, None] * c * s + a22[:, None] * s * s
-        e = 0.5 * uv * uv / (uLu + inv_mh)
+        uv = np.multiply.outer(b1, c)  # u.v, (n, angles); in place below to keep the temporaries few
+        uv += np.multiply.outer(b2, s)
+        uLu = np.multiply.outer(a11, cc)  # u^T J M^-1 J^T u
+        uLu += np.multiply.outer(a12, cs2)
+        uLu += np.multiply.outer(a22, ss)
+        e = uv * uv  # 1/2 mu(u) (u.v)^2 with mu = 1 / (uLu + 1/M_h)
+        e /= uLu + inv_mh
+        e *= 0.5
         j = np.argmax(e, axis=1)
         rows = np.arange(e.shape[0])
         energy[sl] = e[rows, j]
