@@ -235,31 +235,37 @@ def site_state(robot, q, qd, site_name):
     site = robot.sites[site_name]
     fid = model.getFrameId(site.frame)
     n = q.shape[0]
-    pos, vel, lam, axis = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3)), np.zeros((n, 3))
-    for k in range(n):
-        M = pin.crba(model, data, q[k])
-        M = np.triu(M) + np.triu(M, 1).T
-        J = pin.computeFrameJacobian(model, data, q[k], fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+    M, J = np.empty((n, model.nv, model.nv)), np.empty((n, 3, model.nv))
+    pos, R = np.empty((n, 3)), np.empty((n, 3, 3))
+    for k in range(n):  # pinocchio per sample; the linear algebra below is batched over the samples
+        M[k] = pin.crba(model, data, q[k])
+        J[k] = pin.computeFrameJacobian(model, data, q[k], fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
         placement = pin.updateFramePlacement(model, data, fid)
         pos[k] = placement.translation
-        vel[k] = J @ qd[k]
-        lam[k] = J @ np.linalg.solve(M, J.T)
-        if site.axis is not None:
-            a = placement.rotation @ site.axis
-            axis[k] = a / np.linalg.norm(a)
+        R[k] = placement.rotation
+    M = np.triu(M) + np.swapaxes(np.triu(M, 1), 1, 2)
+    vel = np.einsum("nij,nj->ni", J, np.asarray(qd, float))
+    lam = J @ np.linalg.solve(M, np.swapaxes(J, 1, 2))
+    axis = np.zeros((n, 3))
+    if site.axis is not None:
+        a = R @ site.axis
+        axis = a / np.linalg.norm(a, axis=1, keepdims=True)
     return pos, vel, lam, axis
 
 
 def independent_allowed(d, vp, m):
-    """v_allow from the clause-5.5.4-style condition, solved as a quadratic with numpy.roots."""
-    out = np.empty(np.shape(d))
-    for i, (di, vpi) in enumerate(zip(np.ravel(d), np.ravel(vp))):
-        D = max(di - m.intrusion_distance - m.sensor_uncertainty - m.robot_uncertainty, 0.0)
-        a, vh, tr = m.deceleration, m.human_speed, m.reaction_time
-        # (v + vh) tr + (v^2 - vp^2)/(2a) + vh (v - vp)/a - D = 0
-        roots = np.roots([1 / (2 * a), tr + vh / a, vh * tr - vpi**2 / (2 * a) - vh * vpi / a - D])
-        out.flat[i] = max(vpi, max(r.real for r in roots))
-    return out
+    """v_allow from the clause-5.5.4-style condition, solved as a quadratic the way numpy.roots does it (the
+    eigenvalues of the companion matrix), batched over the points."""
+    d, vp = np.broadcast_arrays(np.asarray(d, float), np.asarray(vp, float))
+    D = np.maximum(d.ravel() - m.intrusion_distance - m.sensor_uncertainty - m.robot_uncertainty, 0.0)
+    vpi = vp.ravel()
+    a, vh, tr = m.deceleration, m.human_speed, m.reaction_time
+    # (v + vh) tr + (v^2 - vp^2)/(2a) + vh (v - vp)/a - D = 0, coefficients p0 v^2 + p1 v + p2
+    p0, p1, p2 = 1 / (2 * a), tr + vh / a, vh * tr - vpi**2 / (2 * a) - vh * vpi / a - D
+    companion = np.zeros((D.size, 2, 2))
+    companion[:, 0, 0], companion[:, 0, 1], companion[:, 1, 0] = -p1 / p0, -p2 / p0, 1.0
+    roots = np.linalg.eigvals(companion)
+    return np.maximum(vpi, np.max(roots.real, axis=1)).reshape(d.shape)
 
 
 def independent_pfl_speed(lam, n, spec, robot, site, inv_m=None):
