@@ -88,7 +88,8 @@ def table(text):
 
 def worst_ratio(cert):
     return max([max(h["force_ratio"], h["pressure_ratio"]) for h in cert["hazards"]]
-               + [e["worst_ratio"] for e in cert["joint_limits"]])
+               + [e["worst_ratio"] for e in cert["joint_limits"]]
+               + [c["max_deviation"] / c["tolerance"] for c in cert.get("path_corridor", [])])
 
 
 def assert_row_is_the_certificate(row, cert):
@@ -326,3 +327,33 @@ def test_path_tolerance_reaches_the_planner(paths, tmp_path, capsys, monkeypatch
         code, stdout, err = run(argv + ["--path-tolerance", "0.02", *OPTS[:2]], capsys)
         assert code == 2 and "--path-tolerance is not available" in err, err
         assert not (tmp_path / "w.csv").exists() and not (tmp_path / "p").exists()
+
+
+def polyline_distance(q, vertices, steps=400):
+    """An upper bound of each configuration's infinity-norm distance to the polyline through ``vertices``: the
+    nearest of ``steps`` + 1 points on each segment."""
+    s = np.linspace(0.0, 1.0, steps + 1)[:, None]
+    best = np.full(len(q), np.inf)
+    for p0, p1 in zip(vertices[:-1], vertices[1:]):
+        points = p0 + s * (p1 - p0)  # (steps + 1, dof)
+        best = np.minimum(best, np.abs(q[:, None, :] - points[None]).max(axis=2).min(axis=1))
+    return best
+
+
+def test_path_tolerance_retime_keeps_to_the_polyline(paths, tmp_path, capsys):
+    """A real retime with --path-tolerance (several paths): certified, every written sample within the tolerance of
+    its waypoints' polyline (checked here independently), the corridor check recorded in each certificate."""
+    out = tmp_path / "out"
+    code, stdout, err = run(["retime", paths.good, "--out-dir", out, "--path-tolerance", "0.02", *OPTS], capsys)
+    assert code == 0, err
+    rows = table(stdout)
+    for path, name in ((paths.a, "a"), (paths.b, "b")):
+        cert = strict_json(out / f"{name}.csv.certificate.json")
+        assert cert["passed"] is True and cert["settings"]["path_tolerance_rad"] == 0.02
+        (corridor,) = cert["path_corridor"]
+        assert corridor["tolerance"] == 0.02 and corridor["passed"] is True
+        assert_row_is_the_certificate(rows[path], cert)
+        data = np.loadtxt(out / f"{name}.csv", delimiter=",", skiprows=1)
+        vertices = cli._read_path(path, paths.robot).q
+        distance = polyline_distance(data[:, 1:7], vertices)
+        assert distance.max() <= 0.02 and distance.max() <= corridor["max_deviation"] + 1e-3

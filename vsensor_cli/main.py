@@ -469,15 +469,27 @@ def _site_lines(cert):
     for e in cert.joint_limits:
         lines.append(f"  joint {e.limit} / limit: {_fmt_ratio(e.worst_ratio)} ({e.joint} at t = {e.worst_time:.3f} s)  "
                      f"{'yes' if e.passed else 'NO'}")
+    for e in _corridor(cert):
+        lines.append(f"  path within {e.tolerance:g} rad of the waypoints' polyline: deviation / tolerance "
+                     f"{_fmt_ratio(e.ratio)} (at gamma = {e.gamma:.3f})  {'yes' if e.passed else 'NO'}")
     return lines
+
+
+def _corridor(cert):
+    """The path-corridor entries of a certificate (a retime with a path tolerance)."""
+    return [e for e in cert.entries if e.kind == "path"]
 
 
 def certificate_dict(cert, extra):
     from dataclasses import asdict
 
-    return {"passed": bool(cert.passed), **extra, "samples": cert.samples,
-            "hazards": [asdict(h) for h in cert.hazards], "joint_limits": [asdict(e) for e in cert.joint_limits],
-            "settings": cert.settings}
+    out = {"passed": bool(cert.passed), **extra, "samples": cert.samples,
+           "hazards": [asdict(h) for h in cert.hazards], "joint_limits": [asdict(e) for e in cert.joint_limits]}
+    corridor = _corridor(cert)
+    if corridor:  # a path tolerance: the distance of every checked sample to the waypoints' polyline
+        out["path_corridor"] = [asdict(e) for e in corridor]
+    out["settings"] = cert.settings
+    return out
 
 
 # ---------------------------------------------------------------------------------------- commands
