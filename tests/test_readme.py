@@ -27,3 +27,6 @@ def test_readme_python_blocks_run():
     assert not failed.success and failed.status == 4 and "zone 'operator'" in failed.message
     assert 0.2 < namespace["k"] < 0.5
     assert namespace["v"] == namespace["ssm"].allowed_speed(3.0, pfl_speed=0.2) > 0.2
+    # the planner's polyline kept within its tolerance
+    (entry,) = namespace["kept"].certificate.of("path")
+    assert entry.passed and round(entry.max_deviation, 4) == 0.0063
