@@ -77,32 +77,34 @@ def _check_separation(robot, samples, run, points, times, model, reach=0.0):
     for the points of the frame and those ``reach`` away along the axes, ``reach`` more uncertainty.
     Returns the largest excess [m] (<= 0)."""
     spline, q = _replayed_positions(samples, run.tau)
-    dspline = spline.derivative()
+    v_joint = run.override[:, None] * spline.derivative()(run.tau)
     model_, data = robot.model, robot.model.createData()
     a, vh, tr = model.deceleration, model.human_speed, model.reaction_time
     margin = model.intrusion_distance + model.sensor_uncertainty + model.robot_uncertainty + reach
     offsets = np.concatenate([np.zeros((1, 3)), reach * np.eye(3), -reach * np.eye(3)]) if reach else np.zeros((1, 3))
-    worst = -math.inf
-    for n in range(run.t.size):
-        if reach and run.override[n] > run.target[n]:
-            continue  # braking towards the aim (the condition on the latest frame is checked without reach)
-        frame = max(int(np.searchsorted(times, run.t[n], side="right")) - 1, 0)
-        v_joint = run.override[n] * dspline(run.tau[n])
-        pin.forwardKinematics(model_, data, q[n], v_joint)
+    # braking towards the aim: the condition on the latest frame is checked without reach
+    ticks = np.flatnonzero(~(run.override > run.target)) if reach else np.arange(run.t.size)
+    frames = np.maximum(np.searchsorted(times, run.t[ticks], side="right") - 1, 0)
+    pts = (points[frames][:, :, None, :] + offsets).reshape(ticks.size, -1, 3)  # (ticks, points, 3)
+    sites = [robot.sites[name] for name in SPEC.sites]
+    fids = [model_.getFrameId(site.frame) for site in sites]
+    x, v = np.empty((len(sites), ticks.size, 3)), np.empty((len(sites), ticks.size, 3))
+    for i, n in enumerate(ticks):  # site positions and velocities from pinocchio's frames, tick by tick
+        pin.forwardKinematics(model_, data, q[n], v_joint[n])
         pin.updateFramePlacements(model_, data)
-        for name in SPEC.sites:
-            site = robot.sites[name]
-            fid = model_.getFrameId(site.frame)
-            x = data.oMf[fid].translation
-            v = pin.getFrameVelocity(model_, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
-            for p in (points[frame][:, None, :] + offsets).reshape(-1, 3):
-                dist = np.linalg.norm(p - x)
-                closing = float(v @ (p - x) / dist)
-                if closing <= 0.0:
-                    continue
-                gap = max(dist - site.impactor.radius - margin, 0.0)
-                need = (closing + vh) * tr + closing**2 / (2 * a) + vh * closing / a
-                worst = max(worst, need - gap)
+        for j, fid in enumerate(fids):
+            x[j, i] = data.oMf[fid].translation
+            v[j, i] = pin.getFrameVelocity(model_, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
+    worst = -math.inf
+    for j, site in enumerate(sites):
+        diff = pts - x[j][:, None, :]
+        dist = np.linalg.norm(diff, axis=2)
+        closing = np.einsum("tk,tpk->tp", v[j], diff) / dist
+        gap = np.maximum(dist - site.impactor.radius - margin, 0.0)
+        need = (closing + vh) * tr + closing**2 / (2 * a) + vh * closing / a
+        excess = (need - gap)[closing > 0.0]
+        if excess.size:
+            worst = max(worst, float(excess.max()))
     assert worst <= 1e-9
     return worst
 
