@@ -197,15 +197,29 @@ def _rel_err(res, ref):
 @pytest.fixture(scope="module")
 def paper_runs(paper_contact):
     args = (paper_contact, PAPER_MR, PAPER_MH, PAPER_V)
+    # Only the peaks of the refined runs are compared, and every query peaks before 11 ms (the adaptive
+    # durations are 12.7-22 ms): they stop at PEAKS_BY, which gives the peaks of t_end = 20 ms bitwise
+    # (a query still loading at t_end would raise) at 60 % of the steps.
+    peaks = dict(method="paper", t_end=PEAKS_BY)
     return {
         "energy": vs.peak(*args),
         "adaptive": vs.peak(*args, method="adaptive"),
-        (2e-4, 30): vs.peak(*args, method="paper"),  # the paper's settings (defaults)
-        (1e-4, 60): vs.peak(*args, method="paper", dt=1e-4, elements=60),
-        (2e-4, 60): vs.peak(*args, method="paper", dt=2e-4, elements=60),
-        (2e-4, None): vs.peak(*args, method="paper", dt=2e-4, elements=None),
-        (1e-4, None): vs.peak(*args, method="paper", dt=1e-4, elements=None),
+        (2e-4, 30): vs.peak(*args, method="paper"),  # the paper's settings (defaults), durations to 20 ms
+        (1e-4, 60): vs.peak(*args, dt=1e-4, elements=60, **peaks),
+        (2e-4, 60): vs.peak(*args, dt=2e-4, elements=60, **peaks),
+        (2e-4, None): vs.peak(*args, dt=2e-4, elements=None, **peaks),
+        (1e-4, None): vs.peak(*args, dt=1e-4, elements=None, **peaks),
     }
+
+
+PEAKS_BY = 0.012  # [s]
+
+
+def test_refined_runs_to_peaks_by_give_the_peaks_of_20_ms(paper_contact, paper_runs):
+    """The shortened refined runs are the 20 ms runs as far as peaks go (checked on the cheapest one)."""
+    full = vs.peak(paper_contact, PAPER_MR, PAPER_MH, PAPER_V, method="paper", dt=2e-4, elements=None)
+    for name in ("force", "pressure", "penetration"):
+        np.testing.assert_array_equal(getattr(paper_runs[(2e-4, None)], name), getattr(full, name))
 
 
 def test_paper_method_within_its_error(paper_runs):
