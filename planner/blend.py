@@ -44,7 +44,7 @@ import numpy as np
 import toppra as ta
 from scipy.spatial import cKDTree
 
-__all__ = ["BLEND_SHARE", "CORRIDOR_WARNING", "SIMPLIFY_SHARE", "BlendedPath", "PathWarning", "Polyline", "blended_path",
+__all__ = ["BLEND_SHARE", "CORRIDOR_WARNING", "SIMPLIFY_SHARE", "BlendedPath", "PathWarning", "Polyline", "blended_path", "grid_of",
            "check_tolerance", "polyline_deviation", "segment_distance", "simplify", "spline_warnings"]
 
 #: Share of the tolerance a corner's arc may use (distance of every arc point from its corner).
@@ -345,12 +345,31 @@ class BlendedPath(ta.interpolator.AbstractGeometricPath):
             raise ValueError(f"order must be 0, 1 or 2, got {order!r}")
         return out[0] if scalar else out
 
+    @property
+    def arcs(self) -> np.ndarray:
+        """Path positions [rad] (K, 2) where each corner blend starts and ends."""
+        p = self._p
+        return np.column_stack([p.start[p.arc], p.start[p.arc] + p.length[p.arc]])
+
     def describe(self) -> dict:
         """What the certificate records of the path: kind, tolerance [rad], waypoints and corners kept."""
         return {"kind": "polyline through the waypoints with circular corner blends (Kunz and Stilman 2012)",
                 "tolerance_rad": self.tolerance, "waypoints": int(self._w.shape[0]),
                 "corners_kept": int(max(self.kept.size - 2, 0)), "max_deviation_bound_rad": self.max_deviation,
                 "parameter": "Euclidean arc length in joint space [rad]"}
+
+
+def grid_of(path, gridpoints: int) -> np.ndarray:
+    """TOPP-RA grid (gridpoints,) on ``path``: uniform in the path parameter, and on a blended path the start, middle
+    and end of every corner blend among them (so TOPP-RA sees each corner's curvature, whose arc may be shorter
+    than the grid spacing), as long as those take at most half of the points; else uniform. Duplicates are merged,
+    so the grid may hold a point or two fewer."""
+    s0, s1 = (float(v) for v in path.path_interval)
+    arcs = getattr(path, "arcs", None)
+    if arcs is None or arcs.size == 0 or 3 * arcs.shape[0] > gridpoints // 2:
+        return np.linspace(s0, s1, gridpoints)
+    special = np.column_stack([arcs[:, 0], arcs.mean(axis=1), arcs[:, 1]]).ravel()
+    return np.unique(np.r_[np.linspace(s0, s1, gridpoints - special.size), np.clip(special, s0, s1)])
 
 
 def blended_path(waypoints, tolerance) -> BlendedPath:

@@ -31,7 +31,7 @@ import toppra as ta
 
 import robots
 
-from .blend import PathWarning, spline_warnings
+from .blend import PathWarning, grid_of, spline_warnings
 from .certificate import Certificate, certificate_settings
 from .corridor import PathCorridor
 from .constraints import MARGIN, Points, interval_factor
@@ -362,7 +362,7 @@ def retime(robot, waypoints, safety, *, times=None, path_tolerance=None, gridpoi
         for line in spline_warnings(np.asarray(waypoints, float), path):
             warnings.warn(line, PathWarning, stacklevel=2)
     s0, s1 = path.path_interval
-    grid = np.linspace(s0, s1, gridpoints)
+    grid = grid_of(path, gridpoints)
     gamma = (grid - s0) / (s1 - s0)
     q, dq = path(grid), path(grid, 1)
     check_position_limits(robot, q, gamma)

@@ -13,6 +13,7 @@ import numpy as np
 import toppra.algorithm as algo
 import toppra.constraint as constraint
 
+from .blend import grid_of
 from .joint_limits import check_position_limits, limit_array
 from .trajectory import Trajectory, as_path
 
@@ -152,8 +153,8 @@ def time_optimal(robot, waypoints, *, times=None, gridpoints: int = 1000, x_uppe
     """
     check_gridpoints(gridpoints)
     path = as_path(waypoints, robot.nq, times)
-    grid = np.linspace(*path.path_interval, gridpoints)
-    check_position_limits(robot, path(grid), np.linspace(0.0, 1.0, gridpoints))
+    grid = grid_of(path, gridpoints)
+    check_position_limits(robot, path(grid), (grid - grid[0]) / (grid[-1] - grid[0]))
     constraints = joint_limit_constraints(robot, velocity_limit, acceleration_limit, torque_limit)
     if x_upper is not None:
         bound = x_upper(grid, path(grid), path(grid, 1)) if callable(x_upper) else x_upper

@@ -277,3 +277,20 @@ def test_polyline_pickles_without_its_tree():
     blob = pickle.dumps(line)
     assert len(blob) < 10_000  # the sampled points (tens of thousands) are not shipped
     assert np.array_equal(pickle.loads(blob).deviation(q), before)
+
+
+def test_grid_holds_every_blend(corner_results):
+    from planner.blend import grid_of
+
+    for res in corner_results.values():
+        grid = res.trajectory.gridpoints
+        arcs = res.trajectory.path.arcs
+        assert arcs.shape[0] == 3 and grid.size <= 200
+        for a, b in arcs:  # start, middle and end of each arc are grid points
+            assert np.min(np.abs(grid - a)) < 1e-12 and np.min(np.abs(grid - b)) < 1e-12
+            assert np.min(np.abs(grid - (a + b) / 2)) < 1e-12
+    # a spline, or too many arcs for the grid: uniform
+    spline = planner.as_path(CORNERS, 6)
+    assert np.array_equal(grid_of(spline, 50), np.linspace(*spline.path_interval, 50))
+    assert np.array_equal(grid_of(corner_results[0.05].trajectory.path, 12),
+                          np.linspace(*corner_results[0.05].trajectory.path.path_interval, 12))
