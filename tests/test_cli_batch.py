@@ -16,6 +16,7 @@ import pytest
 
 import planner
 import robots
+from test_cli import strict_json  # noqa: E402  (tests/ is on sys.path: pytest rootdir-relative import)
 from vsensor_cli import main as cli
 
 Q0 = [0.0, -1.2, 1.5, -1.9, -1.57, 0.0]
@@ -61,14 +62,6 @@ def run(argv, capsys):
     code = cli.main([str(a) for a in argv])
     cap = capsys.readouterr()
     return code, cap.out, cap.err
-
-
-def strict_json(path):
-    def bad(name):
-        raise AssertionError(f"{path}: non-standard JSON constant {name}")
-
-    with open(path) as fh:
-        return json.load(fh, parse_constant=bad)
 
 
 def table(text):

@@ -108,27 +108,25 @@ def rate_hz(text):
     return v
 
 
-def grid_int(text):
+def _int_at_least(text, minimum, what):
     try:
         v = int(text)
     except (TypeError, ValueError):
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if v < 3:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 3, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
+    if v < minimum:
+        raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
     return v
+
+
+def grid_int(text):
+    return _int_at_least(text, 3, "an integer >= 3")
 
 
 def jobs_int(text):
     """``--jobs``: an integer >= 0 or ``auto`` (0 and auto: one worker per CPU core)."""
     if str(text).strip().lower() == "auto":
         return 0
-    try:
-        v = int(text)
-    except (TypeError, ValueError):
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0 or auto, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0 or auto, got {text!r}")
-    return v
+    return _int_at_least(text, 0, "an integer >= 0 or auto")
 
 
 def parse_impactor(text):
