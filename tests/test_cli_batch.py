@@ -350,3 +350,16 @@ def test_path_tolerance_retime_keeps_to_the_polyline(paths, tmp_path, capsys):
         vertices = cli._read_path(path, paths.robot).q
         distance = polyline_distance(data[:, 1:7], vertices)
         assert distance.max() <= 0.02 and distance.max() <= corridor["max_deviation"] + 1e-3
+
+
+def test_sparse_corner_path_warns_with_the_option_to_pass(tmp_path, capsys):
+    """A planner-like path of 3 waypoints through the spline: one warning line naming the deviation and the CLI
+    option (not the Python keyword); with --path-tolerance no warning."""
+    robot = robots.ur5()
+    src = write_csv(tmp_path / "corner.csv", list(robot.joint_names), [Q0, [0.6, -0.6, 1.0, -1.9, -1.57, 0.2], Q1])
+    code, _, err = run(["retime", src, "--out", tmp_path / "s.csv", *OPTS], capsys)
+    lines = [ln for ln in err.splitlines() if "warning:" in ln]
+    assert code == 0 and len(lines) == 1
+    assert "leaves their polyline by up to 0.0954 rad" in lines[0] and "pass --path-tolerance RAD" in lines[0]
+    code, _, err = run(["retime", src, "--out", tmp_path / "t.csv", "--path-tolerance", "0.01", *OPTS], capsys)
+    assert code == 0 and "warning:" not in err

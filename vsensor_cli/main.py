@@ -431,7 +431,7 @@ _API_WORDS = (("; pass allow_quasi_static_for_transient=True to use the quasi-st
               ("contact='transient', limit_set='quasi-static'", "--contact transient --limits quasi-static"),
               ("limit_set must be", "--limits must be"),
               ("use a lower rate", "use a lower --rate"), ("use a higher rate", "use a higher --rate"),
-              ("path_tolerance", "--path-tolerance"))
+              ("pass path_tolerance", "pass --path-tolerance RAD"), ("path_tolerance", "--path-tolerance"))
 
 
 def _cli_message(msg):
@@ -1360,7 +1360,7 @@ _SHOWN_WARNINGS: set = set()
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
-    text = " ".join(str(message).split())
+    text = _cli_message(" ".join(str(message).split()))
     if text not in _SHOWN_WARNINGS:  # once per command, whichever library call raised it
         _SHOWN_WARNINGS.add(text)
         sys.stderr.write(f"{PROG}: warning: {text}\n")
