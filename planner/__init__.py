@@ -36,11 +36,12 @@ from .trajectory import Trajectory, as_path
 from . import ssm  # noqa: E402  (after the engine: its constraint builds on it)
 from .ipopt_reference import ReferenceResult, time_optimal_reference  # noqa: E402
 from .batch import retime_many  # noqa: E402
+from .posture import optimize_posture  # noqa: E402
 
 __all__ = ["CERTIFIED", "Certificate", "CertificationError", "Check", "GridBound", "HazardReport", "JointLimitConstraint",
            "JointLimitReport", "MARGIN",
            "MAX_GRIDPOINTS", "MAX_SAMPLES", "PFLConstraint", "PathCorridor", "PathReport", "PathWarning", "Points", "Profiles", "ReferenceResult", "RetimeResult", "STATUS", "SampledOutput",
            "SafetyConstraint", "SafetySpec", "SdotBound", "SpeedSurrogate", "Trajectory", "as_path", "blended_path", "certificate_settings", "certify", "certify_samples",
-           "check_position_limits", "constraints_of", "dense_check", "fit_speed_surrogate", "hazard_energy", "interpolate_samples", "polyline_deviation", "profiles", "resolve", "retime", "retime_many",
+           "check_position_limits", "constraints_of", "dense_check", "fit_speed_surrogate", "hazard_energy", "interpolate_samples", "optimize_posture", "polyline_deviation", "profiles", "resolve", "retime", "retime_many",
            "sample_output", "sample_times", "ssm",
            "time_optimal", "time_optimal_reference", "warn_if_no_armature"]
