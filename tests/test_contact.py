@@ -404,41 +404,71 @@ def test_tabulated_law_cylinder_on_flat_against_eq1():
 # =========================================================================== 7. invariants
 
 
+# The invariants below are checked at 30 fixed points over the whole range, in one vectorised call per
+# quantity, and at 10 hypothesis examples (one point each): the contact's scalar calls dominate their cost.
+INVARIANT_SETTINGS = settings(max_examples=10, deadline=None)
+GRID_U = np.r_[1e-3, np.linspace(0.02, 0.96, 28), 0.98]  # within each test's strategy range
+
+
+def _check_energy_derivative(c, u):
+    top = c.max_penetration
+    d = np.asarray(u, float) * top
+    step = 1e-3 * np.minimum(d, top - d)
+    dW = (np.asarray(c.energy(d + step)) - np.asarray(c.energy(d - step))) / (2 * step)
+    np.testing.assert_allclose(dW, c.force(d), rtol=1e-5)
+
+
 @pytest.mark.parametrize("c", SMOOTH, ids=SMOOTH_IDS)
-@SETTINGS
+@INVARIANT_SETTINGS
 @given(u=st.floats(1e-3, 0.98))
 def test_energy_derivative_is_force(c, u):
-    top = c.max_penetration
-    d = u * top
-    step = 1e-3 * min(d, top - d)
-    dW = (c.energy(d + step) - c.energy(d - step)) / (2 * step)
-    assert dW == pytest.approx(c.force(d), rel=1e-5)
+    _check_energy_derivative(c, [u])
+
+
+@pytest.mark.parametrize("c", SMOOTH, ids=SMOOTH_IDS)
+def test_energy_derivative_is_force_on_a_grid(c):
+    _check_energy_derivative(c, GRID_U)
 
 
 @pytest.mark.parametrize("c", SMOOTH, ids=SMOOTH_IDS)
 def test_energy_is_integral_of_force(c):
+    """W(d) = int_0^d F: 64-point Gauss-Legendre in s with t = d s^2 (smooth at t = 0, where F grows like a
+    power of t) in one vectorised force call; on these contacts it agrees with an adaptive quad (epsrel 1e-9,
+    up to 231 scalar force calls) to 1e-12."""
     d = 0.7 * c.max_penetration
-    W = integrate.quad(lambda t: c.force(t), 0, d, epsabs=0, epsrel=1e-9, limit=100)[0]
+    x, w = np.polynomial.legendre.leggauss(64)
+    s = 0.5 * (x + 1.0)
+    W = float(np.sum(0.5 * w * np.asarray(c.force(d * s * s)) * 2.0 * d * s))
     assert c.energy(d) == pytest.approx(W, rel=1e-7)
 
 
+def _check_increase(c, u, v):
+    """Pairs d1 = u top < d2 = d1 + v (top - d1): F, W, A and P_c increase, and W(d2) <= d2 F(d2)."""
+    top = c.max_penetration
+    d1 = np.asarray(u, float) * top
+    d2 = d1 + np.asarray(v, float) * (top - d1)
+    assert np.all(d2 > d1 * (1 + 1e-5))
+    d = np.r_[d1, d2]
+    n = d1.size
+    F, W, A, P = (np.asarray(f(d)) for f in (c.force, c.energy, c.area, c.pressure))
+    for name, x in (("force", F), ("energy", W), ("area", A)):
+        assert np.all((0 < x[:n]) & (x[:n] < x[n:])), name
+    # W(d) <= d F(d) (F increasing) and P_c increasing
+    assert np.all(W[n:] <= d2 * F[n:])
+    assert np.all(P[:n] < P[n:])
+
+
 @pytest.mark.parametrize("c", SMOOTH, ids=SMOOTH_IDS)
-@SETTINGS
+@INVARIANT_SETTINGS
 @given(u=st.floats(1e-4, 0.99), v=st.floats(1e-3, 1.0))
 def test_force_energy_area_increase(c, u, v):
-    top = c.max_penetration
-    d1 = u * top
-    d2 = d1 + v * (top - d1)
-    assert d2 > d1 * (1 + 1e-5)
-    F = c.force(np.array([d1, d2]))
-    W = c.energy(np.array([d1, d2]))
-    A = c.area(np.array([d1, d2]))
-    assert 0 < F[0] < F[1]
-    assert 0 < W[0] < W[1]
-    assert 0 < A[0] < A[1]
-    # W(d) <= d F(d) (F increasing) and P_c increasing
-    assert W[1] <= d2 * F[1]
-    assert c.pressure(d1) < c.pressure(d2)
+    _check_increase(c, [u], [v])
+
+
+@pytest.mark.parametrize("c", SMOOTH, ids=SMOOTH_IDS)
+def test_force_energy_area_increase_on_a_grid(c):
+    u, v = np.meshgrid([1e-4, 0.01, 0.2, 0.5, 0.8, 0.99], [1e-3, 0.05, 0.3, 0.7, 1.0])
+    _check_increase(c, u.ravel(), v.ravel())
 
 
 def test_scalar_and_array_inputs_agree():
@@ -449,17 +479,26 @@ def test_scalar_and_array_inputs_agree():
     np.testing.assert_allclose(F.ravel(), [PAPER_NH.force(x) for x in d.ravel()], rtol=1e-13)
 
 
+def _check_table(c, u):
+    tab = c.table
+    d = np.asarray(u, float) * c.max_penetration
+    F, W = np.asarray(c.force(d)), np.asarray(c.energy(d))
+    np.testing.assert_allclose(tab.force_at(d), F, rtol=1e-5)
+    np.testing.assert_allclose(tab.energy_at(d), W, rtol=1e-5)
+    np.testing.assert_allclose(tab.penetration_at(W), d, rtol=1e-6)
+    np.testing.assert_allclose(tab.penetration_at_force(F), d, rtol=1e-5)
+
+
 @pytest.mark.parametrize("c", SMOOTH, ids=SMOOTH_IDS)
-@SETTINGS
+@INVARIANT_SETTINGS
 @given(u=st.floats(1e-5, 1.0))
 def test_table_matches_direct_quadrature(c, u):
-    tab = c.table
-    d = u * c.max_penetration
-    F, W = c.force(d), c.energy(d)
-    assert float(tab.force_at(d)) == pytest.approx(F, rel=1e-5)
-    assert float(tab.energy_at(d)) == pytest.approx(W, rel=1e-5)
-    assert float(tab.penetration_at(W)) == pytest.approx(d, rel=1e-6)
-    assert float(tab.penetration_at_force(F)) == pytest.approx(d, rel=1e-5)
+    _check_table(c, [u])
+
+
+@pytest.mark.parametrize("c", SMOOTH, ids=SMOOTH_IDS)
+def test_table_matches_direct_quadrature_on_a_grid(c):
+    _check_table(c, np.r_[1e-5, 1e-4, GRID_U, 1.0])
 
 
 @pytest.mark.parametrize("c", SMOOTH, ids=SMOOTH_IDS)
