@@ -129,7 +129,9 @@ class PostureResult:
     evaluations : int
         Objective evaluations.
     seconds : float
-        Wall time of the whole call [s] (both retimes included).
+        Wall time of the whole call [s] (both certified retimes included).
+    search_seconds : float
+        Wall time [s] of the search alone (the objective's scan and Powell's method).
     pose_error : tuple of float
         Largest tool position [m] and orientation [rad] error at the path points (for ``free_axis``: the angle
         between the axis directions).
@@ -154,6 +156,7 @@ class PostureResult:
     surrogate: tuple
     evaluations: int
     seconds: float
+    search_seconds: float
     pose_error: tuple
     interpolation_error: tuple
     rejected: dict
@@ -411,9 +414,10 @@ def optimize_posture(robot, waypoints, spec, *, tool_frame=None, free_axis=None,
                "tool)")
         return PostureResult(baseline, q_w, None, baseline, False, (), np.zeros((knots, 0)),
                              np.zeros((len(q_w), 0)), (baseline.duration, baseline.duration), 0,
-                             time.perf_counter() - start, (0.0, 0.0), (0.0, 0.0), {},
+                             time.perf_counter() - start, 0.0, (0.0, 0.0), (0.0, 0.0), {},
                              f"no free direction: {why}; the input path's own certified retime is returned")
 
+    search_start = time.perf_counter()
     # the path points: the input waypoints at their path parameter, refined until there are min_points
     path_in = as_path(q_w, robot.nq, times)
     s_w = np.asarray(path_in.ss_waypoints if hasattr(path_in, "ss_waypoints") else path_in.waypoints[0], float)
@@ -487,6 +491,7 @@ def optimize_posture(robot, waypoints, spec, *, tool_frame=None, free_axis=None,
     if res.fun < f_best:
         x_best, f_best = np.asarray(res.x), float(res.fun)
     K = x_best.reshape(knots, F)
+    search_seconds = time.perf_counter() - search_start
 
     note = ""
     optimized = False
@@ -523,8 +528,8 @@ def optimize_posture(robot, waypoints, spec, *, tool_frame=None, free_axis=None,
     if rejected:
         note += "; candidates rejected during the search: " + ", ".join(f"{n} ({k})" for k, n in rejected.items())
     return PostureResult(result, out_q, out_s, baseline, optimized, free, K if optimized else np.zeros_like(K),
-                         offsets, (t0, f_best), evaluations, time.perf_counter() - start, pose_err, interp_err,
-                         dict(rejected), note)
+                         offsets, (t0, f_best), evaluations, time.perf_counter() - start, search_seconds, pose_err,
+                         interp_err, dict(rejected), note)
 
 
 def _interpolation_error(task: _Task, q_opt: np.ndarray, path_in) -> tuple:
