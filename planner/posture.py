@@ -22,12 +22,15 @@ a suction cup) the tool may also turn by ``phi(gamma)`` about that tool-frame ax
 ``T(gamma) R_axis(phi(gamma))``, which for a 6-joint arm is its only free direction.
 
 **Smooth parameterisation.** Each free direction is an interpolating cubic spline through ``knots`` values at
-equally spaced ``gamma`` (default 5: the path may change its posture smoothly, at most three times over); the
-optimisation variables are the knot values [rad], 0 being the input path.
+equally spaced ``gamma`` (default 5); the optimisation variables are the knot values [rad], 0 being the input path.
+On the Panda the locked joint is joint 3 or joint 1 for the tool lines measured (``benchmarks/posture.py``), and its
+null-space component stays above 0.2 over the whole self-motion within the joint limits: the parameterisation covers
+every posture the joint limits allow there, not a branch of it.
 
 **Continuity.** The inverse kinematics marches along the path, each point started from its neighbour's solution
-moved by the input path's own step (a predictor), the first point reached from the input configuration by a
-homotopy in the free parameter (steps of at most 0.05 rad). A Newton correction larger than
+moved by the input path's own step and by the self-motion for the rest of the locked joint's step (a predictor;
+pinocchio's null space of the frame Jacobian at the neighbour), the first point reached from the input
+configuration by a homotopy in the free parameter (steps of at most 0.05 rad). A Newton correction larger than
 :data:`BRANCH_JUMP` [rad] or a solve that does not converge means the branch would change (or a singularity lies
 in between): the candidate is rejected, never accepted on another branch.
 
@@ -39,7 +42,8 @@ iterations); (ii) the joint velocity and acceleration limits between grid points
 certificate; (iii) the coarser grid and path (a few per mille on the scenarios measured). It is a direct
 evaluation of the quantity optimised, not a fitted model, but a non-smooth one (a minimum over hazards and a
 TOPP-RA solve): it is minimised derivative-free, first by a scan of constant offsets (a global look at the
-one-parameter family), then by Powell's method within the bounds. Candidates that leave the joint position limits
+one-parameter family), then knot by knot over the same values (``sweeps``), then by Powell's method within the
+bounds. Candidates that leave the joint position limits
 (with :data:`LIMIT_MARGIN`), cross a singularity of the parameterisation (:data:`SINGULAR`) or jump branch are
 rejected with a penalty and counted per reason (:attr:`PostureResult.rejected`).
 
@@ -286,7 +290,7 @@ class _Task:
         index = np.arange(len(self.s)) if index is None else index
         L = list(self.locked)
         q_out = np.empty((len(index), self.robot.nq))
-        prev_k = prev_q = None
+        prev_k = prev_q = prev_null = None
         for n, k in enumerate(index):
             off = offsets[n]
             phi = float(off[-1]) if self.axis is not None else 0.0
@@ -297,13 +301,16 @@ class _Task:
                     f = m / steps
                     q[L] = self.q_in[k, L] + f * off[:len(L)]
                     q = self._newton(q, self.target(k, f * phi), k)
-            else:
+            else:  # predictor: the input path's step, and the self-motion for the rest of the locked joints' step
                 q = prev_q + (self.q_in[k] - self.q_in[prev_k])
+                if self.r:
+                    rest = self.q_in[k, L] + off[:len(L)] - q[L]
+                    q = q + prev_null @ np.linalg.solve(prev_null[L], rest)
                 q[L] = self.q_in[k, L] + off[:len(L)]
                 q = self._newton(q, self.target(k, phi), k)
             if self.r:
-                J = self._jacobian(q)
-                sv = np.linalg.svd(_null_basis(J, self.r)[L], compute_uv=False)[-1]
+                prev_null = _null_basis(self._jacobian(q), self.r)
+                sv = np.linalg.svd(prev_null[L], compute_uv=False)[-1]
                 if sv < SINGULAR:
                     raise _Rejected("singular", f"the posture parameterisation is singular at gamma = "
                                                 f"{self.gamma[k]:.4f} (null-space component {sv:.3g} of the "
@@ -345,7 +352,8 @@ def _spline(gamma_knots: np.ndarray, values: np.ndarray, gamma: np.ndarray) -> n
 
 def optimize_posture(robot, waypoints, spec, *, tool_frame=None, free_axis=None, knots: int = 5,
                      max_offset: float = math.pi, surrogate_gridpoints: int = 100, surrogate_points: int = 80,
-                     min_points: int = 200, max_evaluations: int = 400, **retime_kwargs) -> PostureResult:
+                     min_points: int = 200, max_evaluations: int = 400, sweeps: int = 1,
+                     **retime_kwargs) -> PostureResult:
     """The joint path realising the tool path of ``waypoints`` whose certified safe motion is the fastest.
 
     See the module docstring for the formulation and what its objective misses against the certified duration.
@@ -374,6 +382,8 @@ def optimize_posture(robot, waypoints, spec, *, tool_frame=None, free_axis=None,
         Fewest path points at which the optimised path holds the tool pose.
     max_evaluations : int
         Budget of objective evaluations of Powell's method.
+    sweeps : int
+        Knot-by-knot scans (17 values in ``[-max_offset, max_offset]`` each) before Powell's method (>= 0).
     **retime_kwargs
         Passed to :func:`planner.retime` for both certified retimes (``gridpoints``, ``velocity_limit``,
         ``acceleration_limit``, ``torque_limit``, ``times``, ...; not ``path_tolerance``, which would not hold
@@ -475,7 +485,8 @@ def optimize_posture(robot, waypoints, spec, *, tool_frame=None, free_axis=None,
         cache[key] = value
         return value
 
-    # a global look at constant offsets, then Powell from the best
+    # a global look at constant offsets, then knot by knot over the same values (the objective is not convex in a
+    # knot: a minimum over hazards), then Powell from the best
     x_best, f_best = np.zeros(knots * F), t0
     cache[tuple(x_best)] = t0
     scan = np.linspace(-max_offset, max_offset, 17)
@@ -486,6 +497,14 @@ def optimize_posture(robot, waypoints, spec, *, tool_frame=None, free_axis=None,
             f = objective(x)
             if f < f_best:
                 x_best, f_best = x, f
+    for _ in range(sweeps):
+        for i in range(knots * F):
+            for v in scan:
+                x = x_best.copy()
+                x[i] = v
+                f = objective(x)
+                if f < f_best:
+                    x_best, f_best = x, f
     res = minimize(objective, x_best, method="Powell", bounds=[(-max_offset, max_offset)] * x_best.size,
                    options=dict(xtol=1e-3, ftol=1e-5, maxfev=max_evaluations))
     if res.fun < f_best:
