@@ -109,6 +109,7 @@ def test_panda_never_slower_and_certified(panda_case):
     assert len(res.free) == 1 and "elbow" in res.free[0]
     assert set(res.rejected) <= {"joint position limits", "singular", "IK branch change", "IK did not converge",
                                  "not timeable"}
+    assert all(f"({reason})" in res.note for reason in res.rejected)  # rejected candidates are reported
     assert 0.0 < res.seconds and res.evaluations > 0
 
 
