@@ -155,19 +155,28 @@ def _check_png(path):
     assert float(np.std(img[..., :3])) > 0.05
 
 
+def _figures(fig):
+    """The figure and its subfigures, at any depth."""
+    out = [fig]
+    for sub in getattr(fig, "subfigs", []):
+        out += _figures(sub)
+    return out
+
+
 def _keep_layouts(monkeypatch):
     """Make report._save_atomic also record, per figure it writes, its size [in], the window extents of its
-    legends and panels, and per panel its texts and legend labels."""
+    legends and panels (subfigures' too), and per panel its texts and legend labels; ``figure`` keeps the figure."""
     kept = []
     save = report._save_atomic
 
     def keep(fig, path_png):
         renderer = fig.canvas.get_renderer()  # the laid-out figure, before it is written and closed
+        axes = list(fig.axes)  # the subfigures' too
         kept.append({"size": tuple(fig.get_size_inches()),
-                     "legends": [lg.get_window_extent(renderer) for lg in fig.legends],
-                     "panels": [ax.get_tightbbox(renderer) for ax in fig.axes],
-                     "texts": [[t.get_text().strip() for t in ax.texts] for ax in fig.axes],
-                     "labels": [ax.get_legend_handles_labels()[1] for ax in fig.axes]})
+                     "legends": [lg.get_window_extent(renderer) for f in _figures(fig) for lg in f.legends],
+                     "panels": [ax.get_tightbbox(renderer) for ax in axes],
+                     "texts": [[t.get_text().strip() for t in ax.texts] for ax in axes],
+                     "labels": [ax.get_legend_handles_labels()[1] for ax in axes], "figure": fig, "axes": axes})
         return save(fig, path_png)
 
     monkeypatch.setattr(report, "_save_atomic", keep)
@@ -186,8 +195,9 @@ def test_write_report_writes_two_nonblank_pngs(robot_case, tmp_path, monkeypatch
     # nothing but the two figures is left behind (no temporary files)
     assert sorted(os.listdir(out)) == ["postures.png", "profiles.png"]
     profiles, postures = kept
-    # three hazard columns: the 8 x 11 in page, the legend above panel (a)
-    assert profiles["size"] == (8.0, 11.0) and profiles["legends"][0].y0 >= profiles["panels"][0].y1 - 1.0
+    # before and after side by side, five panels each; the legend above every panel
+    assert profiles["size"][0] == 12.0 and 13.5 < profiles["size"][1] < 15.0 and len(profiles["panels"]) == 10
+    assert profiles["legends"][0].y0 >= max(p.y1 for p in profiles["panels"]) - 1.0
     # one panel per gamma, each naming the sites of the retiming (the Panda has 21 more, not drawn)
     assert len(postures["texts"]) == 3 and all(sorted(t) == sorted(spec.sites) for t in postures["texts"])
 
@@ -273,6 +283,165 @@ def test_cli_report_on_the_panda(tmp_path, capsys, monkeypatch):
     for name in ("profiles.png", "postures.png"):
         _check_png(out / name)
     profiles, postures = kept
-    assert profiles["size"][1] > 11.0 and profiles["legends"][0].y0 >= profiles["panels"][0].y1 - 1.0
+    # 24 sites: 7 legend rows against 2 for three sites, the figure taller by the 5 extra rows (0.19 in each)
+    assert profiles["size"][1] == pytest.approx(14.4 + 0.19 * 5)
+    assert profiles["legends"][0].y0 >= max(p.y1 for p in profiles["panels"]) - 1.0
     assert abs(mpimg.imread(out / "profiles.png").shape[0] - profiles["size"][1] * report.DPI) <= 1.0
     assert postures["texts"] == [[], [], []] and "24 contact sites" in postures["labels"][0]
+
+
+# ------------------------------------------------------------------------- readable figures: scales, styles, labels
+
+@functools.cache
+def _two_regions():
+    """The UR5 case against the forehead and the upper arm (two orientations): three body-region labels per site."""
+    robot = robots.ur5()
+    spec = planner.SafetySpec(sites=["A", "B", "C"], body_region=["forehead", "upper_arm"], contact="transient",
+                              limit_set="quasi-static")
+    result = planner.retime(robot, robots.cartesian_line(robot, Q0, Q1, n=20).q, spec, gridpoints=150)
+    before = report.profiles(robot, result.kinematic_trajectory, result.hazards, spec.mode, spec.human_position)
+    after = report.profiles(robot, result.trajectory, result.hazards, spec.mode, spec.human_position)
+    return robot, spec, result, before, after
+
+
+def _panel(fig, column, row):
+    """The axes of panel ``row`` (0 = a ... 4 = e) of column ``column`` (0 before, 1 after)."""
+    return fig.subfigs[1].subfigs[column].axes[row]
+
+
+def test_profiles_after_column_is_scaled_to_the_limit():
+    """The after-retiming force and pressure panels run from 0 to 1.15 x the highest limit (not to the before curves'
+    1000 N): site C at its 130 N forehead limit is at 75 % of the panel's height (its top 1.15 x the upper arm's
+    150 N), where it can be seen to touch its limit line, not at the 12 % a shared axis would put it."""
+    _, _, result, before, after = _two_regions()
+    fig = report.profiles_figure(before, after, "t")
+    try:
+        for row, limits, scale in ((2, after.force_limit, 1.0), (3, after.pressure_limit, 1e-4)):
+            ax = _panel(fig, 1, row)
+            top = ax.get_ylim()[1]
+            assert ax.get_ylim()[0] == 0.0 and top == pytest.approx(1.15 * np.max(limits) * scale)
+            data = np.array([ln.get_ydata() for ln in ax.lines if len(ln.get_ydata()) > 2])
+            assert np.nanmax(data) <= top
+        c = after.labels.index("C/forehead")
+        peak = np.max(after.force[:, c])
+        assert peak == pytest.approx(130.0, rel=2e-3) and peak / _panel(fig, 1, 2).get_ylim()[1] > 0.74
+        assert peak / np.max(before.force) < 0.13
+        # the before column has its own scale, up to its peaks
+        assert _panel(fig, 0, 2).get_ylim()[1] == pytest.approx(1.05 * np.max(before.force))
+        # panel (e): every hazard against its limit, the limit at 1, the largest value named
+        ratio = _panel(fig, 1, 4)
+        assert any("largest: C/forehead" in t.get_text() and "(force)" in t.get_text() for t in ratio.texts)
+    finally:
+        matplotlib.pyplot.close(fig)
+
+
+def test_profiles_colour_per_site_style_per_region_and_every_limit_labelled():
+    _, _, _, before, after = _two_regions()
+    fig = report.profiles_figure(before, after, "t")
+    try:
+        labels = after.labels
+        for column in (0, 1):
+            for row in range(5):
+                ax = _panel(fig, column, row)
+                curves = [ln for ln in ax.lines if len(ln.get_xdata()) > 2]
+                assert len(curves) == len(labels) == 9
+                colour, style = {}, {}
+                for ln, lab in zip(curves, labels):
+                    site, region = lab.split("/")
+                    assert colour.setdefault(site, ln.get_color()) == ln.get_color()
+                    key = (ln.get_linestyle(), ln.get_linewidth())
+                    assert style.setdefault(region, key) == key
+                assert len(set(map(str, colour.values()))) == 3 and len(set(style.values())) == 3
+                # every limit line (black, horizontal) has a label naming its value
+                limits = [ln for ln in ax.lines if len(ln.get_xdata()) == 2 and ln.get_color() == "k"]
+                texts = " ".join(t.get_text() for t in ax.texts)
+                if row == 2:
+                    assert sorted(ln.get_ydata()[0] for ln in limits) == [130.0, 150.0]
+                    assert "forehead limit 130 N" in texts and "upper_arm limit 150 N" in texts
+                elif row == 3:
+                    assert sorted(ln.get_ydata()[0] for ln in limits) == pytest.approx([130.0, 190.0])
+                    assert "forehead limit 130 N/cm" in texts and "upper_arm limit 190 N/cm" in texts
+                elif row == 4:
+                    assert [ln.get_ydata()[0] for ln in limits] == [1.0] and "limit: peak / limit = 1" in texts
+                else:
+                    assert not limits
+        legend = [t.get_text() for lg in fig.subfigs[0].legends for t in lg.get_texts()]
+        assert legend[:3] == ["site A", "site B", "site C"]
+        assert "body region: upper_arm (parallel)" in legend and legend[-1].startswith("ISO/TS 15066 limit")
+    finally:
+        matplotlib.pyplot.close(fig)
+
+
+def test_limit_labels_do_not_cover_each_other():
+    """Two limits 3 % apart (a margin on one region): their labels are pushed apart vertically."""
+    from matplotlib.text import Text
+
+    fig, ax = matplotlib.pyplot.subplots()
+    try:
+        ax.set_ylim(0.0, 200.0)
+        report._place_labels(ax, [(130.0, "forehead limit 130 N"), (134.0, "hand limit 134 N")])
+        fig.canvas.draw()
+        a, b = (Text.get_window_extent(t) for t in ax.texts)  # the texts alone, not their leaders
+        assert not a.overlaps(b)
+    finally:
+        matplotlib.pyplot.close(fig)
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_posture_labels_keep_off_the_arm(name):
+    """Each site's name sits beside it: its text box clear of the drawn arm (a 3 pt line) and of the other names,
+    inside its panel."""
+    from matplotlib.text import Text
+
+    robot, spec, result = _case(name)
+    fig = report.postures_figure(robot, result.trajectory, sites=spec.sites)
+    try:
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        s0, s1 = result.trajectory.gridpoints[0], result.trajectory.gridpoints[-1]
+        for ax, g in zip(fig.axes, (0.0, 0.5, 1.0)):
+            pts, _ = report._chain_points(robot, result.trajectory.path(np.array([s0 + g * (s1 - s0)]))[0], ())
+            arm = report.projected(ax, pts)
+            boxes = [Text.get_window_extent(t, renderer) for t in ax.texts]  # the text alone, not its leader
+            assert len(boxes) == 3
+            frame = ax.get_window_extent(renderer)
+            for k, box in enumerate(boxes):
+                ext = box.extents
+                clear = min(report._segment_box_distance(a, b, ext) for a, b in zip(arm[:-1], arm[1:]))
+                assert clear > report._ARM_HALF_WIDTH, (name, g, ax.texts[k].get_text(), clear)
+                assert frame.x0 <= ext[0] and ext[2] <= frame.x1 and frame.y0 <= ext[1] and ext[3] <= frame.y1
+                assert not any(box.overlaps(other) for other in boxes[k + 1:])
+    finally:
+        matplotlib.pyplot.close(fig)
+
+
+def _run(allowed, override=None):
+    """A replay's course (the attributes replay_figure reads) at 100 Hz."""
+    import types
+
+    allowed = np.asarray(allowed, float)
+    k = np.minimum(allowed, 1.0) if override is None else np.asarray(override, float)
+    t = np.arange(allowed.size) / 100.0
+    return types.SimpleNamespace(t=t, tau=np.cumsum(k) / 100.0, override=k, target=allowed, allowed=allowed,
+                                 separation_held=k <= allowed + 1e-12, within_limits=np.ones(t.size, bool))
+
+
+def test_replay_figure_marks_the_must_stop_ticks():
+    """Ticks where the separation allows no motion are shaded and counted in the legend, and said to be none when
+    there are none (not left out)."""
+    allowed = np.r_[np.ones(50), np.zeros(30), np.linspace(0.2, 1.0, 40)]
+    fig = report.replay_figure(_run(allowed), None, 1.0, "t")
+    try:
+        ax = fig.axes[0]
+        spans = [p for p in ax.patches if p.get_facecolor()[3] > 0]
+        assert len(spans) == 1 and spans[0].get_x() == pytest.approx(0.495)
+        legend = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert any(t.startswith("must stop: the separation allows no motion (30 ticks, 0.30 s)") for t in legend)
+    finally:
+        matplotlib.pyplot.close(fig)
+    fig = report.replay_figure(_run(np.ones(60)), None, 0.6, "t")
+    try:
+        legend = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+        assert "must stop: at no tick (the separation always allowed some motion)" in legend
+    finally:
+        matplotlib.pyplot.close(fig)
