@@ -279,7 +279,7 @@ def test_cli_report_on_the_panda(tmp_path, capsys, monkeypatch):
     assert "robot: Franka Emika Panda" in text and "certificate: PASSED" in text
     assert "wrote figures to" in text and "profiles.png, postures.png" in text
     assert sum(1 for line in text.splitlines() if line.strip().startswith("panda_link")) == len(robot.sites) == 24
-    assert sorted(os.listdir(out)) == ["postures.png", "profiles.png"]
+    assert sorted(os.listdir(out)) == ["postures.png", "profiles.png", "report.html"]
     for name in ("profiles.png", "postures.png"):
         _check_png(out / name)
     profiles, postures = kept

@@ -411,16 +411,73 @@ def check_report_dir(out_dir):
         raise CliError(f"report folder {out_dir!r} is a file, not a folder")
 
 
-def run_report(fn, robot, result, spec, out_dir):
+REPORT_NAME = "report.html"
+
+
+def check_html_path(path):
+    """Refuse an ``--html`` file name that cannot be written, before any work is done."""
+    if path is None:
+        return
+    from .io import check_writable
+
+    if os.path.splitext(path)[1].lower() not in (".html", ".htm"):
+        raise CliError(f"--html {path!r}: the report is an HTML file; use a .html file name")
+    check_writable(path)
+
+
+def report_inputs(args, *extra):
+    """What a report was made from: the input files of ``args`` (path, spec, URDF robot, human track) and ``extra``
+    (role, path) pairs, and the command line."""
+    import shlex
+
+    from .html_report import ReportInputs
+
+    files = [("path" if args.command in ("retime", "report") else "trajectory", args.path if isinstance(args.path, str)
+              else args.path[0])]
+    if getattr(args, "human", None):
+        files.append(("human track", args.human))
+    if getattr(args, "spec", None):
+        files.append(("spec", args.spec))
+    if getattr(args, "robot", None) and os.path.isfile(args.robot):
+        files.append(("robot (URDF)", args.robot))
+    files += [e for e in extra if e[1]]
+    argv = getattr(args, "argv", None)
+    return ReportInputs(files=tuple(files), command=None if argv is None else shlex.join([PROG, *argv]))
+
+
+def _report_settings(settings, spec, grid=None, path_tolerance=None, **more):
+    """A certificate's settings with what the command line adds (as in the certificate JSON files)."""
+    out = {**settings, **({} if grid is None else {"gridpoints": grid}),
+           "spec": {"sites": spec.sites, "body_region": spec.body_region, "contact": spec.contact,
+                    "limits": spec.limit_set, "margin": spec.margin, "mode": spec.mode,
+                    "human_position": spec.human_position, "damping_s_per_m": spec.damping}, **more}
+    if path_tolerance is not None:
+        out["path_tolerance_rad"] = path_tolerance
+    return out
+
+
+def run_report(fn, robot, result, spec, out_dir, *, inputs=None, certificate=None, settings=None):
+    """The figures (``fn``, :func:`vsensor_cli.report.write_report`) and the HTML report of a retiming in ``out_dir``;
+    returns the written files, the report last."""
     check_report_dir(out_dir)
     os.makedirs(out_dir, exist_ok=True)
-    with progress(f"writing figures to {out_dir}"):
+    from .html_report import write_retime_report
+
+    with progress(f"writing figures and {REPORT_NAME} to {out_dir}"):
         try:
-            return fn(robot, result, spec, out_dir)
+            return write_retime_report(robot, result, spec, out_dir, inputs=inputs, figure_writer=fn,
+                                       certificate=certificate, settings=settings, name=REPORT_NAME)
         except (ValueError, OSError):
             raise
         except Exception as exc:
             raise CliError(f"writing the report failed: {type(exc).__name__}: {exc}") from None
+
+
+def _print_report_files(files, out_dir):
+    figures = [f for f in files if not f.endswith(REPORT_NAME)]
+    print(f"wrote figures to {out_dir}" + (f": {', '.join(map(os.path.basename, figures))}" if figures else ""))
+    print(f"wrote {os.path.join(out_dir, REPORT_NAME)} (the safety report: one self-contained file, figures "
+          f"embedded; open it in a browser, print it to PDF from there)")
 
 
 def _fmt_ratio(x):
@@ -855,9 +912,12 @@ def cmd_retime(args):
         print(f"wrote {args.out} ({t.size} samples at {args.rate:g} Hz)")
     if cert_path:
         print(f"wrote {cert_path} (its certificate)")
-    if writer is not None:
-        files = run_report(writer, robot, result, spec, args.report)
-        print(f"wrote figures to {args.report}" + (f": {', '.join(map(os.path.basename, files))}" if files else ""))
+    if writer is not None:  # the report of what was written: its samples' certificate
+        settings = _report_settings(sampled.settings, spec, grid, args.path_tolerance, output_rate_hz=args.rate,
+                                    time_scale=scale)
+        files = run_report(writer, robot, result, spec, args.report, certificate=sampled, settings=settings,
+                           inputs=report_inputs(args, ("written trajectory", args.out), ("certificate", cert_path)))
+        _print_report_files(files, args.report)
     return 0
 
 
@@ -1020,8 +1080,9 @@ def cmd_report(args):
     writer = load_report_writer()
     robot, spec, grid, samples, result = _retime(args)
     _print_summary(result, robot)
-    files = run_report(writer, robot, result, spec, args.out_dir)
-    print(f"wrote figures to {args.out_dir}" + (f": {', '.join(map(os.path.basename, files))}" if files else ""))
+    settings = _report_settings(result.certificate.settings, spec, grid, args.path_tolerance)
+    files = run_report(writer, robot, result, spec, args.out_dir, settings=settings, inputs=report_inputs(args))
+    _print_report_files(files, args.out_dir)
     return 0
 
 
@@ -1029,6 +1090,7 @@ def cmd_check(args):
     from .io import check_writable, write_json
 
     check_writable(args.certificate)
+    check_html_path(args.html)
     robot = robot_from_args(args)
     spec, _ = build_spec(args, robot)
     samples = _read_path(args.path, robot, timed=True)
@@ -1048,6 +1110,15 @@ def cmd_check(args):
           f"checked at {cert.samples} times, interpolated as {cert.settings['interpolation']}")
     for line in _site_lines(cert):
         print(line)
+    if args.html:  # written whatever the verdict: a failed check is reported too
+        from .html_report import write_check_report
+
+        spline, _ = planner.interpolate_samples(samples.t, samples.q, samples.qd, samples.qdd)
+        with progress(f"writing {args.html}"):
+            write_check_report(args.html, robot, cert, spec, spline, float(samples.t[0]), float(samples.t[-1]),
+                               inputs=report_inputs(args, ("certificate", args.certificate)))
+        print(f"wrote {args.html} (the safety report: one self-contained file, figures embedded; open it in a "
+              f"browser, print it to PDF from there)")
     if cert.passed:
         print("check: PASSED (every site within the ISO/TS 15066 force and pressure limits, every joint within its "
               "velocity and acceleration limits)")
@@ -1087,6 +1158,7 @@ def cmd_replay(args):
     if args.mode is not None or args.human_position is not None or spec.mode != "worst":
         raise CliError("replay: --mode and --human-position do not apply: the override takes the direction "
                        "from each site to each measured human point")
+    check_html_path(args.html)
     samples = _read_path(args.path, robot, timed=True)
     if samples.t[0] < 0:
         raise CliError(f"{args.path}: time must be >= 0 [s], got {float(samples.t[0])!r} in the first sample")
@@ -1103,35 +1175,42 @@ def cmd_replay(args):
         run = ssm.replay(robot, samples.t, samples.q, track.t, track.points, spec, separation, qd=samples.qd,
                          qdd=samples.qdd if samples.qd is not None else None, rate=args.rate, pfl=not args.ssm_only)
     t, tau, k, finished = run.t, run.tau, run.override, run.finished
-    import matplotlib
+    from planner import interpolate_samples
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from . import report
 
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.0, 5.2), sharex=True)
-    ax1.plot(t, run.allowed, lw=0.8, ls="--", label="allowed by the separation condition")
-    ax1.plot(t, k, lw=1.2, label="applied (ramped within the joint limits)")
-    ax1.legend(fontsize=8, loc="lower left")
-    ax1.set_ylim(-0.05, 1.05)
-    ax1.set_ylabel("speed override [-]")
-    ax1.set_title(("SSM only" if args.ssm_only else "SSM + PFL") + f", robot {robot.name}, {len(spec.sites or robot.sites)} sites")
-    ax1.grid(True, alpha=0.3)
-    ax2.plot(t, tau - samples.t[0], lw=1.2, label="replayed")
-    ax2.plot(t, np.minimum(t, samples.t[-1] - samples.t[0]), lw=0.8, ls="--", label="nominal")
-    ax2.set_xlabel("time [s]")
-    ax2.set_ylabel("trajectory time [s]")
-    ax2.grid(True, alpha=0.3)
-    ax2.legend(fontsize=8)
-    fig.tight_layout()
+    spline, interpolation = interpolate_samples(samples.t, samples.q, samples.qd,
+                                                samples.qdd if samples.qd is not None else None)
+    nominal = float(samples.t[-1] - samples.t[0])
+    with progress("separation along the replay"):
+        sep = report.replay_separation(robot, spline, run, track.t, track.points, spec, separation,
+                                       pfl=not args.ssm_only)
+    title = (("SSM only" if args.ssm_only else "SSM + PFL") + f", robot {robot.name}, "
+             f"{len(spec.sites or robot.sites)} sites; human track {os.path.basename(args.human)}")
+    fig = report.replay_figure(run, sep, nominal, title)
     os.makedirs(out_dir, exist_ok=True)
     csv_path, png_path = os.path.join(out_dir, "override.csv"), os.path.join(out_dir, "override.png")
-    with atomic_path(png_path) as tmp_png:
-        fig.savefig(tmp_png, dpi=120, format="png")
+    try:
+        with atomic_path(png_path) as tmp_png:
+            fig.savefig(tmp_png, dpi=report.DPI, format="png")
+            with atomic_file(csv_path) as fh:
+                fh.write("t,tau,override,target,allowed\n")
+                for row in zip(t, tau, k, run.target, run.allowed):
+                    fh.write(",".join(repr(float(v)) for v in row) + "\n")
+    finally:
+        import matplotlib.pyplot as plt
+
         plt.close(fig)
-        with atomic_file(csv_path) as fh:
-            fh.write("t,tau,override,target,allowed\n")
-            for row in zip(t, tau, k, run.target, run.allowed):
-                fh.write(",".join(repr(float(v)) for v in row) + "\n")
+    if args.html:
+        from .html_report import replay_settings, write_replay_report
+
+        settings = replay_settings(robot, spec, separation, pfl=not args.ssm_only, rate=args.rate,
+                                   interpolation=interpolation, track_frames=track.t.size,
+                                   track_points=track.points.shape[1])
+        with progress(f"writing {args.html}"):
+            write_replay_report(args.html, robot, run, spec, separation, pfl=not args.ssm_only, sep=sep,
+                                figures=[png_path], nominal_duration=nominal, rate=args.rate, settings=settings,
+                                inputs=report_inputs(args, ("override table", csv_path)))
     i = int(np.argmin(k))
     slow = float(np.mean(k < 1.0))
     print(f"robot: {robot.name}; trajectory {args.path}: {samples.t[-1] - samples.t[0]:.3f} s nominal; human track "
@@ -1158,6 +1237,9 @@ def cmd_replay(args):
     else:
         print("joint velocity and acceleration limits held at every tick (the override ramps within them)")
     print(f"wrote {csv_path} and {png_path}")
+    if args.html:
+        print(f"wrote {args.html} (the safety report: one self-contained file, figures embedded; open it in a browser, "
+              f"print it to PDF from there)")
     return 0 if run.passed else 1
 
 
@@ -1209,6 +1291,12 @@ def _path_tolerance_option(p):
                    help="geometric path within RAD [rad] (infinity-norm in joint space) of the polyline through the "
                         "waypoints, corners blended: for planner waypoints (sparse, with corners) and for noisy or "
                         "over-dense samples (smoothed within RAD); > 0 (default: the spline through the waypoints)")
+
+
+_HTML_HELP = ("also write the safety report to FILE (.html): one self-contained file that opens without a network "
+              "(figures embedded, no scripts): the verdict, every hazard with its ISO/TS 15066 limits [N, N/cm^2] and "
+              "worst ratios, the joint limits, every assumption and source, what the check does not promise, the "
+              "inputs with their SHA-256; print it to PDF from a browser. Written atomically, whatever the verdict")
 
 
 def build_parser():
@@ -1303,7 +1391,9 @@ def build_parser():
     sp.add_argument("--rate", type=rate_hz, default=500.0, metavar="HZ", help="output sample rate [Hz] (default 500)")
     sp.add_argument("--certificate", metavar="FILE.json",
                     help="certificate (default: <out>.certificate.json next to --out, one per written file)")
-    sp.add_argument("--report", metavar="DIR", help="also write figures into DIR (vsensor_cli.report)")
+    sp.add_argument("--report", metavar="DIR", help="also write the figures (profiles.png, postures.png) and the safety "
+                                                    "report of the written samples (report.html, figures embedded) "
+                                                    "into DIR, as vsensor report does")
     sp.set_defaults(func=cmd_retime)
 
     sp = sub.add_parser("check", parents=[common], help="certify an existing timed trajectory (exit 1 if it fails)",
@@ -1315,22 +1405,35 @@ def build_parser():
     sp.add_argument("--rate", type=rate_hz, default=1000.0, metavar="HZ",
                     help="check rate [Hz] between the samples (default 1000)")
     sp.add_argument("--certificate", metavar="FILE.json", help="also write the check result as JSON")
+    sp.add_argument("--html", metavar="FILE", help=_HTML_HELP)
     sp.set_defaults(func=cmd_check, gridpoints=None)
 
-    sp = sub.add_parser("report", parents=[common], help="retime a path and write figures",
-                        description="Retime a path (as vsensor retime) and write figures via vsensor_cli.report.")
+    sp = sub.add_parser("report", parents=[common], help="retime a path and write its safety report and figures",
+                        description="Retime a path (as vsensor retime) and write into --out-dir the figures "
+                                    "profiles.png (Fig. 6 style: effective mass, normal speed, peak force and "
+                                    "pressure and their ratio to the limit, before and after retiming) and "
+                                    "postures.png (Fig. 5 style), and report.html: the safety report, one "
+                                    "self-contained file that opens without a network (figures embedded, no "
+                                    "scripts) with the verdict, every hazard with its ISO/TS 15066 limits "
+                                    "[N, N/cm^2] and worst ratios, the joint limits, every assumption and source, "
+                                    "what the certificate does not promise and the inputs with their SHA-256; print "
+                                    "it to PDF from a browser. vsensor check and vsensor replay write the same "
+                                    "report with --html FILE.")
     sp.add_argument("path", metavar="PATH", help="joint path, as for retime (CSV or JSON, positions [rad])")
     _spec_options(sp)
     sp.add_argument("--gridpoints", type=grid_int, metavar="N", help="TOPP-RA grid points, >= 3 (default 1000)")
     _path_tolerance_option(sp)
-    sp.add_argument("--out-dir", dest="out_dir", required=True, metavar="DIR", help="folder for the figures")
+    sp.add_argument("--out-dir", dest="out_dir", required=True, metavar="DIR",
+                    help="folder for profiles.png, postures.png and report.html (created if missing)")
     sp.set_defaults(func=cmd_report)
 
     sp = sub.add_parser("replay", parents=[common], help="replay a trajectory against a human-point track (SSM override)",
                         description="Play a timed trajectory through a scaled-trajectory controller whose speed "
                                     "override keeps every site within the speed-and-separation limit (ISO/TS 15066 "
                                     "clause 5.5.4, combined with PFL) of a recorded human-point track; writes "
-                                    "override.csv (t, tau, override, target, allowed) and override.png. Before the track's first "
+                                    "override.csv (t, tau, override, target, allowed) and override.png (the separation and the "
+                                    "protective separation distance, the override, the ticks where the robot must "
+                                    "stop shaded) and, with --html FILE, its safety report. Before the track's first "
                                     "frame the person is taken as at that frame, after its last frame as staying "
                                     "there; the replay stops at max(T, last frame time) + 5 T of wall time (T the "
                                     "nominal duration). The override aims at the condition for the person anywhere within "
@@ -1352,6 +1455,10 @@ def build_parser():
                    help="stop before contact (v_PFL = 0) instead of allowing the PFL-safe contact speed")
     sp.add_argument("--rate", type=rate_hz, default=500.0, metavar="HZ", help="controller rate [Hz] (default 500)")
     sp.add_argument("--out-dir", dest="out_dir", required=True, metavar="DIR", help="folder for override.csv/.png")
+    sp.add_argument("--html", metavar="FILE", help=_HTML_HELP.replace("every hazard with its ISO/TS 15066 limits "
+                                                                       "[N, N/cm^2] and worst ratios, the joint limits",
+                                                                       "the separation per site, the body regions "
+                                                                       "with their limits [N, N/cm^2]"))
     sp.set_defaults(func=cmd_replay, gridpoints=None)
     return p
 
@@ -1374,6 +1481,7 @@ def main(argv=None):
     except SystemExit as exc:  # --help (0) or a usage error (2), already reported
         return exc.code if isinstance(exc.code, int) else 2
     debug = getattr(args, "debug", False)
+    args.argv = argv  # the command line, named in the reports
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
