@@ -62,20 +62,24 @@ def site_states(robot, q, qd, names):
     model = robot.model
     data = model.createData()
     n = q.shape[0]
-    out = {name: (np.zeros((n, 3)), np.empty((n, 3, 3)), np.empty((n, 3))) for name in names}
-    for k in range(n):
-        M = pin.crba(model, data, q[k])
-        M = np.triu(M) + np.triu(M, 1).T  # upper triangle only; armature on the diagonal
-        for name in names:
-            site = robot.sites[name]
-            fid = model.getFrameId(site.frame)
-            J = pin.computeFrameJacobian(model, data, q[k], fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-            axis, lam_inv, vel = out[name]
-            if site.axis is not None:
-                a = pin.updateFramePlacement(model, data, fid).rotation @ site.axis
-                axis[k] = a / np.linalg.norm(a)
-            lam_inv[k] = J @ np.linalg.solve(M, J.T)
-            vel[k] = J @ qd[k]
+    sites = [robot.sites[name] for name in names]
+    fids = [model.getFrameId(site.frame) for site in sites]
+    M = np.empty((n, model.nv, model.nv))
+    J, R = np.empty((len(names), n, 3, model.nv)), np.empty((len(names), n, 3, 3))
+    for k in range(n):  # pinocchio per sample; the linear algebra below is batched over the samples
+        M[k] = pin.crba(model, data, q[k])
+        for i, fid in enumerate(fids):
+            J[i, k] = pin.computeFrameJacobian(model, data, q[k], fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+            R[i, k] = pin.updateFramePlacement(model, data, fid).rotation
+    M = np.triu(M) + np.swapaxes(np.triu(M, 1), 1, 2)  # upper triangle only; armature on the diagonal
+    qd = np.asarray(qd, float)
+    out = {}
+    for i, (name, site) in enumerate(zip(names, sites)):
+        axis = np.zeros((n, 3))
+        if site.axis is not None:
+            a = R[i] @ site.axis
+            axis = a / np.linalg.norm(a, axis=1, keepdims=True)
+        out[name] = (axis, J[i] @ np.linalg.solve(M, np.swapaxes(J[i], 1, 2)), np.einsum("nij,nj->ni", J[i], qd))
     return out
 
 
