@@ -28,8 +28,9 @@ null-space component stays above 0.2 over the whole self-motion within the joint
 every posture the joint limits allow there, not a branch of it.
 
 **Continuity.** The inverse kinematics marches along the path, each point started from its neighbour's solution
-moved by the input path's own step and by the self-motion for the rest of the locked joint's step (a predictor;
-pinocchio's null space of the frame Jacobian at the neighbour), the first point reached from the input
+moved by the input path's own step, by the self-motion for the rest of the locked joint's step and by the joint
+motion of the tool's turn about the free axis (a predictor, from pinocchio's frame Jacobian at the neighbour: its
+null space, and the joint rates of a turn about the axis), the first point reached from the input
 configuration by a homotopy in the free parameter (steps of at most 0.05 rad). A Newton correction larger than
 :data:`BRANCH_JUMP` [rad] or a solve that does not converge means the branch would change (or a singularity lies
 in between): the candidate is rejected, never accepted on another branch.
@@ -290,7 +291,7 @@ class _Task:
         index = np.arange(len(self.s)) if index is None else index
         L = list(self.locked)
         q_out = np.empty((len(index), self.robot.nq))
-        prev_k = prev_q = prev_null = None
+        prev_k = prev_q = prev_null = prev_turn = prev_phi = None
         for n, k in enumerate(index):
             off = offsets[n]
             phi = float(off[-1]) if self.axis is not None else 0.0
@@ -301,15 +302,26 @@ class _Task:
                     f = m / steps
                     q[L] = self.q_in[k, L] + f * off[:len(L)]
                     q = self._newton(q, self.target(k, f * phi), k)
-            else:  # predictor: the input path's step, and the self-motion for the rest of the locked joints' step
+            else:  # predictor: the input path's step, the self-motion for the rest of the locked joints' step and
+                # the tool's turn about the free axis
                 q = prev_q + (self.q_in[k] - self.q_in[prev_k])
                 if self.r:
                     rest = self.q_in[k, L] + off[:len(L)] - q[L]
                     q = q + prev_null @ np.linalg.solve(prev_null[L], rest)
+                if self.axis is not None:
+                    q = q + prev_turn * (phi - prev_phi)
                 q[L] = self.q_in[k, L] + off[:len(L)]
                 q = self._newton(q, self.target(k, phi), k)
+            if self.r or self.axis is not None:
+                J = self._jacobian(q)
+            if self.axis is not None:  # joint motion per radian of tool turn (LOCAL twist [0, axis])
+                prev_turn = np.zeros(self.robot.nq)
+                try:
+                    prev_turn[self.active] = np.linalg.solve(J[:, self.active], np.r_[0.0, 0.0, 0.0, self.axis])
+                except np.linalg.LinAlgError:
+                    raise _Rejected("singular", f"singular Jacobian at gamma = {self.gamma[k]:.4f}") from None
             if self.r:
-                prev_null = _null_basis(self._jacobian(q), self.r)
+                prev_null = _null_basis(J, self.r)
                 sv = np.linalg.svd(prev_null[L], compute_uv=False)[-1]
                 if sv < SINGULAR:
                     raise _Rejected("singular", f"the posture parameterisation is singular at gamma = "
@@ -320,7 +332,7 @@ class _Task:
                 raise _Rejected("joint position limits", f"joint {self.robot.joint_names[j]!r} leaves its position "
                                                          f"limits at gamma = {self.gamma[k]:.4f} ({q[j]:.4g} rad)")
             q_out[n] = q
-            prev_k, prev_q = k, q
+            prev_k, prev_q, prev_phi = k, q, phi
         return q_out
 
     def pose_errors(self, q, index=None) -> tuple:
