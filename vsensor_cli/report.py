@@ -117,8 +117,11 @@ def site_colors(sites) -> dict:
 
 
 def region_styles(regions) -> dict:
-    """One line style (``ls``, ``lw``, ``alpha``) per body-region label, :data:`REGION_STYLES` in turn."""
+    """One line style (``ls``, ``lw``, ``alpha``) per body-region label, :data:`REGION_STYLES` in turn; a single
+    region is drawn solid at full strength (nothing to show through it)."""
     regions = list(dict.fromkeys(regions))
+    if len(regions) == 1:
+        return {regions[0]: {"ls": "-", "lw": 1.8, "alpha": 1.0}}
     return {r: REGION_STYLES[k % len(REGION_STYLES)] for k, r in enumerate(regions)}
 
 
