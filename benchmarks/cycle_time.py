@@ -70,6 +70,11 @@ from planner import (JointLimitConstraint, SafetySpec, Trajectory, as_path, cert
                      retime, time_optimal, time_optimal_reference)
 from vsensor_speed import machine  # noqa: E402
 
+# The suite's random paths are via points the spline is meant to pass through, not a planner's polyline: the
+# warning that the spline leaves their polyline is expected here (and in batch.py and damping.py, which import
+# this module; spawned workers import it too).
+warnings.filterwarnings("ignore", message="the spline through the", category=UserWarning)
+
 RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 SEED = 20261213
 SPEED_CAP = 0.25  # m/s, the reduced-speed rule (ISO 10218-1 reduced speed, 250 mm/s)
