@@ -538,7 +538,8 @@ def postures_figure(robot, trajectory, gammas=(0.0, 0.5, 1.0), sites=None, *, ga
     fig.suptitle(f"{robot.name}: postures along the path with the contact sites", fontsize=12)
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.95))
     if named:  # after the layout: the labels are placed in the panels' final display coordinates
-        fig.canvas.draw()
+        for ax, _, _ in panels:
+            ax.apply_aspect()  # what a draw would do first: the panels' final boxes (cube aspect)
         for ax, pts, marked in panels:
             _label_sites(fig, ax, pts, marked, colors)
     return fig
