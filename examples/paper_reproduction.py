@@ -10,7 +10,8 @@ The paper's exact trajectory is not published. The postures used here are
 follows the straight line between their tool positions (and the geodesic between their orientations).
 "Before" is the kinematic-only time-optimal motion (joint speed and acceleration limits); "after" is
 the safety-retimed one. Prints both cycle times and the worst force and pressure ratios; writes the
-Fig. 5/6-style figures.
+Fig. 5/6-style figures and the safety report ``report.html`` (one self-contained file with the figures embedded:
+the verdict, every hazard against its limits, every assumption and source; open it in a browser).
 
 ``--robot`` runs the same scenario on another built-in robot (default ur5): the tool on a straight line
 from its home posture to the tool pose of a second posture, with three of its sites (two on the forearm,
@@ -23,13 +24,15 @@ Run: ``python examples/paper_reproduction.py [OUT_DIR] [--robot panda] [--gridpo
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 import time
 
 import numpy as np
 
 import scenarios
 from planner import SafetySpec, certify, retime
-from vsensor_cli.report import write_report
+from vsensor_cli.html_report import ReportInputs, write_retime_report
 
 
 def main(argv=None) -> None:
@@ -69,8 +72,14 @@ def main(argv=None) -> None:
           f"{worst.force_ratio:.2f} x the force limit{paper}.")
     print(f"certificate: {'PASSED' if after.passed else 'FAILED'}")
 
-    for png in write_report(robot, result, spec, args.out_dir):
+    # the scenario is this script (the path is made here, not read from a file): the report names it with its SHA-256
+    inputs = ReportInputs(files=(("scenario script", os.path.abspath(__file__)),),
+                          command=" ".join(["python", os.path.relpath(__file__), *(sys.argv[1:] if argv is None
+                                                                                   else map(str, argv))]))
+    *figures, html = write_retime_report(robot, result, spec, args.out_dir, inputs=inputs)
+    for png in figures:
         print(f"figure: {png}")
+    print(f"report: {html}")
 
 
 if __name__ == "__main__":

@@ -192,7 +192,7 @@ def retimed(tmp_path_factory, ur5, path_file):
     path, q = path_file
     spec = planner.SafetySpec(sites=["A", "B", "C"], body_region=["forehead", "upper_arm"], contact="transient",
                               limit_set="quasi-static", margin=0.1)
-    result = planner.retime(ur5, q, spec, gridpoints=150, path_tolerance=0.01)
+    result = planner.retime(ur5, q, spec, gridpoints=100, path_tolerance=0.01)
     out = tmp_path_factory.mktemp("retime_report")
     created = datetime.datetime(2026, 1, 2, 3, 4, 5, tzinfo=datetime.timezone.utc)
     inputs = hr.ReportInputs(files=(("path", path),), command="vsensor report path.csv", created=created)
@@ -431,6 +431,27 @@ def test_cli_retime_report_is_of_the_written_samples(path_file, tmp_path, monkey
                                      ("certificate", f"{out}.certificate.json"))}
     assert "No figures were made for this report." in text_of(section(doc, "figures"))
     assert "the report is of the written samples" in text_of(section(doc, "verdict"))
+
+
+def test_the_demo_writes_its_report_next_to_its_figures(tmp_path, monkeypatch, capsys):
+    """``make demo`` (examples/paper_reproduction.py, here at 100 grid points): report.html beside the two figures,
+    embedding them, naming the scenario script with its SHA-256."""
+    import importlib
+
+    monkeypatch.syspath_prepend(os.path.join(ROOT, "examples"))
+    importlib.import_module("paper_reproduction").main([str(tmp_path), "--gridpoints", "100"])
+    out = capsys.readouterr().out
+    assert f"report: {tmp_path / 'report.html'}" in out
+    assert sorted(os.listdir(tmp_path)) == ["postures.png", "profiles.png", "report.html"]
+    text = (tmp_path / "report.html").read_text(encoding="utf-8")
+    doc = parse(text)
+    check_self_contained(text, doc, 2)
+    assert [base64.b64decode(img.get("src").split(",", 1)[1]) for img in doc.iter("img")] == \
+        [(tmp_path / n).read_bytes() for n in ("profiles.png", "postures.png")]
+    script = os.path.join(ROOT, "examples", "paper_reproduction.py")
+    assert [(tr.get("data-file"), tr.get("data-sha256")) for tr in doc.iter("tr") if tr.get("data-file")] == \
+        [("scenario script", hashlib.sha256(open(script, "rb").read()).hexdigest())]
+    assert text_of(section(doc, "verdict")).startswith("PASSED")
 
 
 @pytest.mark.parametrize("command", ["check", "replay"])
