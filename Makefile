@@ -27,6 +27,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/damping.py
 	$(PY) benchmarks/batch.py
 	$(PY) benchmarks/path_tolerance.py
+	$(PY) benchmarks/posture.py
 	$(PY) benchmarks/robots_kinematics.py
 	$(PY) benchmarks/retime_floor.py --rounds 15 --out benchmarks/results/retime_floor.md
 
