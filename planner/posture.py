@@ -23,9 +23,10 @@ a suction cup) the tool may also turn by ``phi(gamma)`` about that tool-frame ax
 
 **Smooth parameterisation.** Each free direction is an interpolating cubic spline through ``knots`` values at
 equally spaced ``gamma`` (default 5); the optimisation variables are the knot values [rad], 0 being the input path.
-On the Panda the locked joint is joint 3 or joint 1 for the tool lines measured (``benchmarks/posture.py``), and its
-null-space component stays above 0.2 over the whole self-motion within the joint limits: the parameterisation covers
-every posture the joint limits allow there, not a branch of it.
+On the Panda the locked joint is joint 3 or joint 1 for the tool lines of ``benchmarks/posture.py``; on its lateral
+line joint 3's null-space component stays above 0.2 over the whole self-motion within the joint limits (checked at
+the start, middle and end), so there the parameterisation covers every posture the joint limits allow, not a part
+of them.
 
 **Continuity.** The inverse kinematics marches along the path, each point started from its neighbour's solution
 moved by the input path's own step, by the self-motion for the rest of the locked joint's step and by the joint
