@@ -127,7 +127,8 @@ class PostureResult:
     free : tuple of str
         The free directions, in words (e.g. ``"offset of joint 'panda_joint1'"``); empty without any.
     knots : ndarray (K, F)
-        Optimal knot values [rad] of the F free directions at K equally spaced path positions.
+        Optimal knot values [rad] of the F free directions at K equally spaced path positions (zeros when the input
+        path is returned).
     offsets : ndarray (n, F)
         The free directions' values [rad] at :attr:`waypoints`' path points (0: the input path).
     surrogate : tuple of float
@@ -423,6 +424,11 @@ def optimize_posture(robot, waypoints, spec, *, tool_frame=None, free_axis=None,
     retime_kwargs.pop("path_tolerance", None)
     if not isinstance(knots, (int, np.integer)) or knots < 2:
         raise ValueError(f"knots must be an integer >= 2, got {knots!r}")
+    for name, value, least in (("sweeps", sweeps, 0), ("max_evaluations", max_evaluations, 1),
+                               ("surrogate_gridpoints", surrogate_gridpoints, 3),
+                               ("surrogate_points", surrogate_points, 4), ("min_points", min_points, 2)):
+        if not isinstance(value, (int, np.integer)) or value < least:
+            raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
     if not (max_offset > 0 and math.isfinite(max_offset)):
         raise ValueError(f"max_offset must be a positive number of radians, got {max_offset!r}")
     axis = _free_axis(free_axis)
@@ -543,12 +549,16 @@ def optimize_posture(robot, waypoints, spec, *, tool_frame=None, free_axis=None,
                 raise RuntimeError(f"internal error: the optimised path misses the tool pose by {pose_err[0]:.3g} m, "
                                    f"{pose_err[1]:.3g} rad at a path point (tolerance {POSE_TOLERANCE:g})")
             interp_err = _interpolation_error(task, q_opt, path_in)
-            candidate = retime(robot, q_opt, spec, times=s, **retime_kwargs)
-            if candidate.duration < baseline.duration:
+            try:
+                candidate = retime(robot, q_opt, spec, times=s, **retime_kwargs)
+            except ValueError as exc:  # CertificationError included: the input's retime stands
+                candidate = None
+                note = f"the optimised posture could not be certified ({exc}); "
+            if candidate is not None and candidate.duration < baseline.duration:
                 optimized, result, out_q, out_s = True, candidate, q_opt, s
                 note = (f"optimised: certified {candidate.duration:.4g} s against {baseline.duration:.4g} s for the "
                         f"input path ({100 * (1 - candidate.duration / baseline.duration):.1f} % shorter)")
-            else:
+            elif candidate is not None:
                 note = (f"the optimised posture's certified retime ({candidate.duration:.4g} s) is not shorter than "
                         f"the input path's ({baseline.duration:.4g} s); ")
     else:
