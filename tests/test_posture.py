@@ -175,3 +175,22 @@ def test_bad_input():
         planner.optimize_posture(robot, path.q, spec, free_axis="w")
     with pytest.raises(ValueError, match="knots"):
         planner.optimize_posture(robot, path.q, spec, knots=1)
+
+
+def test_sparse_waypoints_and_two_free_directions():
+    """40 waypoints are refined to >= 200 path points; a 7-joint arm with a free tool axis has two free directions,
+    and the trajectory keeps the tool position and the axis direction of the input's spline at every 1 kHz sample."""
+    robot = robots.panda()
+    R = robots.frame_pose(robot, PANDA_HOME).rotation
+    q0 = robots.solve_ik(robot, pin.SE3(R, np.array([0.45, 0.15, 0.25])), PANDA_HOME)
+    path = robots.cartesian_line(robot, q0, pin.SE3(R, np.array([0.45, -0.15, 0.25])), n=40)
+    spec = planner.SafetySpec(sites=PANDA_SITES, body_region="hand", contact="quasi-static")
+    res = planner.optimize_posture(robot, path.q, spec, free_axis="z", knots=3, max_evaluations=40,
+                                   surrogate_points=50, gridpoints=100)
+    assert len(res.free) == 2 and "tool rotation" in res.free[1]
+    assert res.duration <= res.baseline.duration and res.certificate.passed
+    assert res.optimized and len(res.waypoints) >= 200 and res.times.shape == (len(res.waypoints),)
+    dp, dr = _pose_gap(robot, res.trajectory, path.q, axis=np.array([0.0, 0.0, 1.0]))
+    assert dp < 1e-5 and dr < 1e-4, (dp, dr)
+    again = planner.retime(robot, res.waypoints, spec, times=res.times, gridpoints=100)  # as the README says
+    assert again.duration == pytest.approx(res.duration, rel=1e-12)
