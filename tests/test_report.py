@@ -445,3 +445,16 @@ def test_replay_figure_marks_the_must_stop_ticks():
         assert "must stop: at no tick (the separation always allowed some motion)" in legend
     finally:
         matplotlib.pyplot.close(fig)
+
+
+def test_profiles_of_one_trajectory_have_one_column_named_by_its_gamma(before_after):
+    """A checked trajectory: one column of five panels, its heading and its gamma (the fraction of the duration)."""
+    _, after = before_after
+    fig = report.profiles_figure(None, after, "t", xlabel="Fraction of the duration")
+    try:
+        body = fig.subfigs[1]
+        assert len(body.subfigs) == 1 and len(body.subfigs[0].axes) == 5
+        assert body.subfigs[0]._suptitle.get_text() == f"the checked trajectory ({after.time[-1]:.2f} s)"
+        assert body.subfigs[0].axes[-1].get_xlabel() == "Fraction of the duration"
+    finally:
+        matplotlib.pyplot.close(fig)

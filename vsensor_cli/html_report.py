@@ -1139,7 +1139,8 @@ def check_figures(robot, certificate, spec, spline, t0: float, t1: float) -> lis
     samples = report.TimedSamples.of(spline, t0, t1)
     return [Figure("profiles.png", PROFILES_CAPTION.format(columns="The checked trajectory, against the fraction of "
                                                                    "its duration."),
-                   report.png_bytes(report.profiles_figure(None, prof, title, margin=spec.margin))),
+                   report.png_bytes(report.profiles_figure(None, prof, title, margin=spec.margin,
+                                                           xlabel=r"Fraction of the duration $\gamma$ [-]"))),
             Figure("postures.png", POSTURES_CAPTION.replace("positions along the path", "instants of the trajectory"),
                    report.png_bytes(report.postures_figure(robot, samples, sites=[h.site for h in hazards],
                                                            gamma_name="time fraction")))]

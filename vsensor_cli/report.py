@@ -232,7 +232,7 @@ def _limit_items(limits, regions, styles, scale, unit, margin):
 
 
 def profiles_figure(before: Profiles | None, after: Profiles, title: str | None = None, *, margin: float = 0.0,
-                    headings=None):
+                    headings=None, xlabel: str = r"Normalised path position $\gamma$ [-]"):
     """The figure of :func:`figure_profiles` (a :class:`matplotlib.figure.Figure`, not yet written)."""
     if before is not None and tuple(before.labels) != tuple(after.labels):
         raise ValueError(f"before and after have different hazard columns: {before.labels} vs {after.labels}")
@@ -307,8 +307,6 @@ def profiles_figure(before: Profiles | None, after: Profiles, title: str | None 
             ax.set_title(panel if j == 0 or n_col == 1 else panel.split(" ", 1)[0], loc="left", fontsize=9.5)
             ax.grid(True, alpha=0.3)
         subfigs[j].suptitle(heading, fontsize=10.5, fontweight="bold")
-        xlabel = r"Normalised path position $\gamma$ [-]" if headings[0] != "the checked trajectory" or before \
-            else r"Fraction of the duration $\gamma$ [-]"
         axes[-1, j].set_xlabel(xlabel)
         axes[-1, j].set_xlim(0.0, 1.0)
     handles = [Line2D([], [], color=c, lw=2.6, label=f"site {s}") for s, c in colors.items()]
@@ -325,7 +323,8 @@ def profiles_figure(before: Profiles | None, after: Profiles, title: str | None 
 
 
 def figure_profiles(before: Profiles | None, after: Profiles, path_png, title: str | None = None, *,
-                    margin: float = 0.0, headings=None) -> str:
+                    margin: float = 0.0, headings=None,
+                    xlabel: str = r"Normalised path position $\gamma$ [-]") -> str:
     """Fig. 6 style figure: effective mass, normal speed, peak force, peak pressure and ratio to the limit against
     ``gamma``.
 
@@ -352,13 +351,16 @@ def figure_profiles(before: Profiles | None, after: Profiles, path_png, title: s
         The spec's margin, named on the limit lines (the profiles' limits already have it off).
     headings : sequence of str, optional
         Column headings (default "before retiming ...", "after safety retiming").
+    xlabel : str
+        What ``gamma`` is (default the normalised path position; for timed samples the fraction of the duration).
 
     Returns
     -------
     str
         Absolute path of the written PNG.
     """
-    return _save_atomic(profiles_figure(before, after, title, margin=margin, headings=headings), path_png)
+    return _save_atomic(profiles_figure(before, after, title, margin=margin, headings=headings, xlabel=xlabel),
+                        path_png)
 
 
 # ---------------------------------------------------------------------------------------------- postures
