@@ -41,13 +41,14 @@ exact grid bound of every safety constraint (:meth:`planner.SafetyConstraint.gri
 budgets above), on a spline through ``surrogate_points`` path points. What it misses against the certified
 duration: (i) the samples between grid points, where the certificate may tighten the bound (the engine's
 iterations); (ii) the joint velocity and acceleration limits between grid points, checked only by the
-certificate; (iii) the coarser grid and path (a few per mille on the scenarios measured). It is a direct
-evaluation of the quantity optimised, not a fitted model, but a non-smooth one (a minimum over hazards and a
-TOPP-RA solve): it is minimised derivative-free, first by a scan of constant offsets (a global look at the
-one-parameter family), then knot by knot over the same values (``sweeps``), then by Powell's method within the
-bounds. Candidates that leave the joint position limits
-(with :data:`LIMIT_MARGIN`), cross a singularity of the parameterisation (:data:`SINGULAR`) or jump branch are
-rejected with a penalty and counted per reason (:attr:`PostureResult.rejected`).
+certificate; (iii) the coarser grid and path: it comes out 0.6-0.9 % above the certified duration on the Panda
+lines of ``benchmarks/posture.py``, about the same for the input and the optimum, so the ranking is hardly
+affected. It is a direct evaluation of the quantity optimised, not a fitted model, but a non-smooth one (a minimum
+over hazards and a TOPP-RA solve): it is minimised derivative-free, first by a scan of constant offsets (a global
+look at the one-parameter family), then knot by knot over the same values (``sweeps``), then by Powell's method
+within the bounds. Candidates that leave the joint position limits (with :data:`LIMIT_MARGIN`), cross a singularity
+of the parameterisation (:data:`SINGULAR`) or jump branch are rejected with a penalty and counted per reason
+(:attr:`PostureResult.rejected`).
 
 **Then the exact retime and certificate as ever**: the optimised path (inverse kinematics at every path point,
 every point's tool pose checked to :data:`POSE_TOLERANCE`) is retimed by :func:`planner.retime` with the caller's
