@@ -66,7 +66,8 @@ NOT_PROMISED = (
     "limb's end (elbow, shoulder) lies on the link is not modelled;",
     "continuous-time safety between the checked instants, or that the robot tracks the trajectory exactly "
     "(controller error, payload changes, stopping behaviour are outside it);",
-    "that joint limits hold between TOPP-RA grid points (they are enforced at grid points);",
+    "freedom from collisions with the cell: with a path tolerance the motion keeps within it of the waypoints' "
+    "polyline at the checked instants, but whether that corridor is clear is the motion planner's promise;",
     "for planner.ssm: anything about people outside the zones given, or a separation model (reaction time, "
     "deceleration, intrusion distance, uncertainties) other than the one recorded; the defaults marked assumed above "
     "must be replaced by the measured figures of the actual sensor and robot;",
