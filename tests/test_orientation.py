@@ -8,6 +8,7 @@ law's pressure function is used as a black box. The planner checks use an indepe
 (pinocchio directly, as in tests/test_planner.py).
 """
 
+import functools
 import math
 
 import numpy as np
@@ -49,11 +50,13 @@ def line_force(d, length, law=UA.tissue.law, h=H):
     return LAM * length * 2.0 * quad(f, 0.0, a, epsabs=0.0, epsrel=1e-10, limit=200)[0]
 
 
+@functools.lru_cache(maxsize=None)  # pure, and asked for the same (d, length) by several tests
 def line_energy(d, length):
     """W(d) = int_0^d F [J]."""
     return quad(lambda s: line_force(s, length), 0.0, d, epsabs=0.0, epsrel=1e-10, limit=200)[0]
 
 
+@functools.lru_cache(maxsize=None)
 def line_budget(length, force_limit, pressure_limit, law=UA.tissue.law, h=H):
     """E* = W(min(delta_F, delta_P)) [J] of the line contact, and which limit binds."""
     top = 0.99 * h
