@@ -3,9 +3,11 @@ optimised one with the same tool path.
 
 Panda: straight 0.5 m tool lines over the table the robot stands on, the tool pointing down (the orientation of
 Franka's libfranka start posture) 0.25 m above the robot's base plane, through the point (0.5, 0, 0.25) m in four
-directions in the table plane (0, 45, 90 and 135 degrees from the x axis: radial, two diagonals and lateral), and
-10 seeded random lines at the same height (centre x in [0.4, 0.55] m, y in [-0.2, 0.2] m, direction uniform); a
-line whose input path cannot be built (out of reach, a joint limit, an IK jump) is reported as not feasible.
+directions in the table plane (0, 45, 90 and 135 degrees from the x axis: radial, two diagonals and lateral), the
+0.49 m line from (0.30, 0.25) to (0.65, -0.10) m (the first one tried while developing the optimiser, kept because
+there the default resolution starts in a poor elbow posture), and 10 seeded random lines at the same height (centre
+x in [0.4, 0.55] m, y in [-0.2, 0.2] m, direction uniform); a line whose input path cannot be built (out of reach,
+a joint limit, an IK jump) is reported as not feasible.
 The input joint path is the default redundancy resolution of the project's inverse kinematics: the start
 configuration solved from the libfranka start posture by damped least squares (``robots.solve_ik``), the line
 followed by ``robots.cartesian_line`` (damped least squares from the neighbouring point, 300 points). Sites: every
@@ -25,7 +27,7 @@ normal speeds ("mass only") and the other way round ("speed only"), each turned 
 path).
 
 Writes ``benchmarks/results/posture.md`` and ``posture.png``. Run: ``python benchmarks/posture.py`` (``make bench``;
-about 10 minutes on 2 cores).
+about 11 minutes on 2 cores).
 """
 
 from __future__ import annotations
@@ -58,25 +60,31 @@ RANDOM_LINES = 10
 SEED = 0
 
 
-def panda_line(robot, centre, degrees):
-    """Input joint path (default redundancy resolution) of the 0.5 m line through ``centre`` [m] in direction
-    ``degrees`` from the x axis, tool pointing down."""
+def panda_line(robot, a, b):
+    """Input joint path (default redundancy resolution) of the tool line from ``a`` to ``b`` [m], tool pointing
+    down."""
     R = robots.frame_pose(robot, PANDA_HOME).rotation
+    q0 = robots.solve_ik(robot, pin.SE3(R, np.asarray(a, float)), PANDA_HOME)
+    return robots.cartesian_line(robot, q0, pin.SE3(R, np.asarray(b, float)), n=POINTS)
+
+
+def _ends(centre, degrees):
     d = np.array([math.cos(math.radians(degrees)), math.sin(math.radians(degrees)), 0.0])
-    a, b = centre - 0.5 * LENGTH * d, centre + 0.5 * LENGTH * d
-    q0 = robots.solve_ik(robot, pin.SE3(R, a), PANDA_HOME)
-    return robots.cartesian_line(robot, q0, pin.SE3(R, b), n=POINTS)
+    return centre - 0.5 * LENGTH * d, centre + 0.5 * LENGTH * d
 
 
 def lines_to_run():
-    """(name, centre, degrees): the four directions through CENTRE, then RANDOM_LINES seeded random lines (centre
-    x in [0.4, 0.55] m, y in [-0.2, 0.2] m, z 0.25 m, direction uniform)."""
-    out = [(name, CENTRE, deg) for name, deg in DIRECTIONS.items()]
+    """(name, start, end): the four directions through CENTRE, the first line tried while developing the optimiser,
+    then RANDOM_LINES seeded random lines (centre x in [0.4, 0.55] m, y in [-0.2, 0.2] m, z 0.25 m, direction
+    uniform)."""
+    out = [(name, *_ends(CENTRE, deg)) for name, deg in DIRECTIONS.items()]
+    out.append(("(0.30, +0.25) to (0.65, -0.10), the first line tried", np.array([0.30, 0.25, 0.25]),
+                np.array([0.65, -0.10, 0.25])))
     rng = np.random.default_rng(SEED)
     for k in range(RANDOM_LINES):
         c = np.array([rng.uniform(0.4, 0.55), rng.uniform(-0.2, 0.2), 0.25])
         deg = float(rng.uniform(0.0, 180.0))
-        out.append((f"random {k + 1}: ({c[0]:.2f}, {c[1]:+.2f}), {deg:.0f} deg", c, deg))
+        out.append((f"random {k + 1}: ({c[0]:.2f}, {c[1]:+.2f}), {deg:.0f} deg", *_ends(c, deg)))
     return out
 
 
@@ -193,9 +201,9 @@ def main():
               "optimum [s] | search [s] | whole call [s] | evaluations | locked-joint offset at the knots [rad] |",
               "|---|---|---|---|---|---|---|---|---|---|"]
     results = {}
-    for name, centre, deg in lines_to_run():
+    for name, a, b in lines_to_run():
         try:
-            path = panda_line(panda, centre, deg)
+            path = panda_line(panda, a, b)
             res = planner.optimize_posture(panda, path.q, spec, gridpoints=GRID)
         except ValueError as exc:
             lines.append(f"| {name} | not feasible: {exc} | | | | | | | | |")
