@@ -41,7 +41,7 @@ exact grid bound of every safety constraint (:meth:`planner.SafetyConstraint.gri
 budgets above), on a spline through ``surrogate_points`` path points. What it misses against the certified
 duration: (i) the samples between grid points, where the certificate may tighten the bound (the engine's
 iterations); (ii) the joint velocity and acceleration limits between grid points, checked only by the
-certificate; (iii) the coarser grid and path: it comes out 0.6-0.9 % above the certified duration on the Panda
+certificate; (iii) the coarser grid and path: it comes out 0.6-1.3 % above the certified duration on the Panda
 lines of ``benchmarks/posture.py``, about the same for the input and the optimum, so the ranking is hardly
 affected. It is a direct evaluation of the quantity optimised, not a fitted model, but a non-smooth one (a minimum
 over hazards and a TOPP-RA solve): it is minimised derivative-free, first by a scan of constant offsets (a global
