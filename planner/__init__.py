@@ -14,7 +14,9 @@ separation monitoring), :mod:`planner.engine` (the retime loop, :func:`retime`, 
 :mod:`planner.corridor` (that tolerance checked at every sample),
 :mod:`planner.certificate`, :mod:`planner.profiles` (collision quantities along a motion, for figures), :mod:`planner.trajectory` (paths in, timed trajectories out),
 :mod:`planner.ipopt_reference` (the same discrete problem solved by casadi/IPOPT, for comparison),
-:mod:`planner.batch` (:func:`retime_many`: many paths in parallel, one result per path).
+:mod:`planner.batch` (:func:`retime_many`: many paths in parallel, one result per path),
+:mod:`planner.posture` (:func:`optimize_posture`: among the joint paths realising one tool path, the one whose
+certified safe motion is the fastest).
 """
 
 from .blend import PathWarning, blended_path, polyline_deviation
