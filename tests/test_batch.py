@@ -14,6 +14,10 @@ import robots
 from planner import ssm
 from planner.engine import BAD_INPUT
 
+# the paths here are via points a spline is meant to pass through, not a planner's polyline: the warning that
+# the spline leaves their polyline is expected (tests/test_path_tolerance.py checks it)
+pytestmark = pytest.mark.filterwarnings("ignore:the spline through the")
+
 GRID = 150
 SPEC = planner.SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient",
                           limit_set="quasi-static")

@@ -19,6 +19,10 @@ from test_planner import HUMAN_MASS, site_quantities, worst_direction_scan
 from test_ssm import FAST, SPEC, independent_allowed, operator, site_state
 from vsensor_cli import main as cli
 
+# the paths here are via points a spline is meant to pass through, not a planner's polyline: the warning that
+# the spline leaves their polyline is expected (tests/test_path_tolerance.py checks it)
+pytestmark = pytest.mark.filterwarnings("ignore:the spline through the")
+
 Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
 Q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
 GRID = 200

@@ -27,6 +27,7 @@ import pytest
 
 import planner
 import robots
+from test_cli_batch import write_csv  # noqa: E402  (tests/ is on sys.path)
 from vsensor_cli import html_report as hr
 from vsensor_cli import main as cli
 from vsensor_cli.io import jsonable
@@ -50,14 +51,6 @@ def section(doc, ident):
     found = [el for el in doc.iter("section") if el.get("id") == ident]
     assert len(found) == 1, ident
     return found[0]
-
-
-def write_csv(path, names, rows):
-    with open(path, "w") as fh:
-        fh.write(",".join(names) + "\n")
-        for row in rows:
-            fh.write(",".join(repr(float(v)) for v in row) + "\n")
-    return str(path)
 
 
 # -------------------------------------------------------------------------------------- field-by-field helpers

@@ -18,6 +18,10 @@ import planner
 import robots
 import vsensor as vs
 
+# the paths here are via points a spline is meant to pass through, not a planner's polyline: the warning that
+# the spline leaves their polyline is expected (tests/test_path_tolerance.py checks it)
+pytestmark = pytest.mark.filterwarnings("ignore:the spline through the")
+
 Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
 Q1 = np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
 SITES = ("A", "B", "C")
