@@ -27,7 +27,6 @@ from functools import cached_property
 from typing import Callable
 
 import numpy as np
-import toppra as ta
 
 import robots
 
@@ -357,8 +356,7 @@ def retime(robot, waypoints, safety, *, times=None, path_tolerance=None, gridpoi
                                                                      torque_limit))
     if path_tolerance is not None:
         constraints = constraints + (PathCorridor(robot, path.waypoints, path.tolerance, path),)
-    elif isinstance(path, ta.SplineInterpolator) and not callable(waypoints) and \
-            not isinstance(waypoints, ta.interpolator.AbstractGeometricPath):
+    elif not callable(waypoints):  # waypoints (a toppra path and q(s) are callables): the spline through them
         for line in spline_warnings(np.asarray(waypoints, float), path):
             warnings.warn(line, PathWarning, stacklevel=2)
     s0, s1 = path.path_interval
