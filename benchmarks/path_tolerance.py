@@ -7,7 +7,9 @@ forehead spec of that example (transient contact, quasi-static limits, the scena
 (which does not keep to the planner's polyline; its largest distance from it is reported). Per path and
 tolerance: the certified duration, the kinematic-only duration of the same path, the corridor entry's largest
 deviation, the corners the blended path kept and the retime's wall time. The cost of a tolerance is its
-duration over the duration at 0.05 rad, minus 1 (and over the spline's).
+duration over the duration at 0.05 rad, minus 1 (and over the spline's). Last, noisy over-dense input: 2000 points of the UR5 joint-space
+line between the paper postures with 0.1 mrad Gaussian noise (seed 1), through the spline and with
+``path_tolerance=1e-3``, against the noise-free line (joint limits only, and certified).
 
 Writes ``benchmarks/results/path_tolerance.md`` and ``.json``. Run: ``python benchmarks/path_tolerance.py``
 (``make bench``; about 5 minutes on 2 cores).
@@ -68,6 +70,24 @@ def one(robot, scenario, sphere, seed, grid):
     return row
 
 
+def noisy_line(grid):
+    """{label: (kinematic duration [s], certified duration [s])} of the noisy 2000-point line."""
+    robot, scenario = scenarios.load("ur5")
+    q0, q1 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0]), np.array([1.2, -0.9, 1.1, -1.8, -1.57, 0.3])
+    base = q0 + np.linspace(0.0, 1.0, 2000)[:, None] * (q1 - q0)
+    noisy = base + np.random.default_rng(1).normal(scale=1e-4, size=base.shape)
+    spec = planner.SafetySpec(sites=["A", "B", "C"], body_region="forehead", contact="transient",
+                              limit_set="quasi-static")
+    out = {}
+    for label, wp, tol in (("noisy, spline", noisy, None), ("noisy, path_tolerance 1e-3", noisy, 1e-3),
+                           ("noise-free line", base[[0, -1]], None)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", planner.PathWarning)
+            res = planner.retime(robot, wp, spec, gridpoints=grid, path_tolerance=tol)
+        out[label] = (float(res.kinematic_duration), float(res.duration))
+    return out
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=8, help="OMPL seeds per robot (default 8)")
@@ -85,6 +105,7 @@ def main(argv=None) -> None:
         rows[name] = [one(robot, scenario, sphere, seed, a.grid) for seed in range(1, a.seeds + 1)]
         print(name, "done", flush=True)
 
+    noisy = noisy_line(a.grid)
     keys = [f"{t:g}" for t in TOLERANCES]
     lines = [f"# Cycle-time cost of the path tolerance (`python benchmarks/path_tolerance.py`)", "",
              f"{machine()}; OMPL RRTConnect paths (simplified) around the example's sphere, {a.seeds} seeds per robot, "
@@ -116,12 +137,15 @@ def main(argv=None) -> None:
                 f"| {span([r[k]['seconds'] for r in ok], lambda x: f'{x:.2f}')} |")
         lines.append(f"| {name} | waypoints per path | | {span([r['waypoints'] for r in rs], lambda x: f'{x:.0f}')} "
                      f"| | | | | | |")
+    lines += ["", "Noisy over-dense input (UR5, 2000 points of a joint-space line, 0.1 mrad noise, grid "
+              f"{a.grid}):", "", "| path | kinematic [s] | certified [s] |", "|---|---:|---:|"]
+    lines += [f"| {k} | {v[0]:.3f} | {v[1]:.3f} |" for k, v in noisy.items()]
     text = "\n".join(lines) + "\n"
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     with open(a.out, "w") as fh:
         fh.write(text)
     with open(os.path.splitext(a.out)[0] + ".json", "w") as fh:
-        json.dump(rows, fh, indent=1)
+        json.dump({**rows, "noisy_line": noisy}, fh, indent=1)
     print(text)
 
 
