@@ -310,6 +310,61 @@ def test_max_speed_bracket_and_monotone(name, d):
     assert float(lim.max_speed(math.inf)) == 0.0
 
 
+# ============================================= the speed ratio over a family known by its energy and speed bounds
+
+def _scan_ratio(lim, energy, speed, max_mass):
+    """``max v / v_max(mu)`` over ``1/2 mu v^2 <= E``, ``v <= V`` and ``mu < max_mass``, by scanning the mass
+    (2 * 10^5 masses from 1e-7 kg, the largest safe speed of the exact model's envelope at each)."""
+    mu = np.geomspace(1e-7, min(max_mass, 1e9), 200001)
+    mu = mu[mu < max_mass] if math.isfinite(max_mass) else mu
+    v = np.minimum(speed, np.sqrt(2.0 * energy / mu))
+    return float(np.max(v / lim.max_speed(mu)))
+
+
+@pytest.mark.parametrize("name, d", [("sphere", 1.0), ("sphere", 3.0), ("cylinder", 0.5), ("cylinder", 3.0)])
+@pytest.mark.parametrize("max_mass", [0.05, 4.4, 40.0, math.inf])
+def test_speed_ratio_bound_covers_the_family_and_is_tight(name, d, max_mass):
+    """Never below the largest ratio over every mass (scanned), and within 0.3 % of it, from light to heavy
+    collisions; 0 without energy or speed."""
+    lim = limit(name, d)
+    rng = np.random.default_rng(7)
+    for energy, speed in zip(10.0 ** rng.uniform(-4, 1, 12), 10.0 ** rng.uniform(-2, 1, 12)):
+        scan = _scan_ratio(lim, energy, speed, max_mass)
+        bound = float(lim.speed_ratio_bound(energy, speed, max_mass))
+        assert scan <= bound, (energy, speed)
+        if math.isfinite(max_mass):  # the scan stops at 1e9 kg: the clamped tail lies beyond it
+            assert bound <= scan * 1.003, (energy, speed)
+    np.testing.assert_array_equal(lim.speed_ratio_bound([0.0, 1.0], [1.0, 0.0], max_mass), [0.0, 0.0])
+    # a mass bound per element, as one call per element
+    caps = np.array([0.3, max_mass, 2.0])
+    many = lim.speed_ratio_bound(0.05, 0.4, caps)
+    np.testing.assert_array_equal(many, [float(lim.speed_ratio_bound(0.05, 0.4, m)) for m in caps])
+    assert math.isinf(float(lim.speed_ratio_bound(math.inf, 1.0, max_mass)))
+
+
+@pytest.mark.parametrize("max_mass", [4.4, math.inf])
+def test_speed_ratio_bound_undamped_closed_form(max_mass):
+    """Without damping ``v_max = sqrt(2 E* / mu)``, so the ratio ``v sqrt(mu / (2 E*))`` over the family is
+    ``sqrt(E / E*)`` once the mass ``2 E / V^2`` is reachable, else ``V sqrt(M / (2 E*))`` at the largest mass."""
+    c = sphere()
+    lim = vs.damped_limit(c, LIMITS.force, LIMITS.pressure, 0.0)
+    e_star = vs.energy_budget(c, LIMITS.force, LIMITS.pressure).energy
+    for energy, speed in ((0.1, 0.5), (0.01, 2.0), (1.0, 0.1), (0.3, 0.3)):
+        mu_c = 2.0 * energy / speed ** 2
+        exact = math.sqrt(energy / e_star) if mu_c < max_mass else speed * math.sqrt(max_mass / (2.0 * e_star))
+        bound = float(lim.speed_ratio_bound(energy, speed, max_mass))
+        assert exact <= bound <= exact * (1.0 + 2.5e-3), (energy, speed)
+
+
+def test_speed_ratio_bound_refuses_bad_input():
+    lim = limit("sphere", 1.0)
+    for e, v in ((-1.0, 1.0), (1.0, math.nan)):
+        with pytest.raises(ValueError, match="energy and speed must be numbers >= 0"):
+            lim.speed_ratio_bound(e, v)
+    with pytest.raises(ValueError, match="max_reduced_mass must be > 0"):
+        lim.speed_ratio_bound(1.0, 1.0, 0.0)
+
+
 # ============================================================================= 5. monotone in mass and speed
 @pytest.mark.parametrize("d", [0.5, 3.0])
 def test_phase_peak_monotone_in_mass_and_speed(d):

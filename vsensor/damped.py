@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -205,6 +205,65 @@ class DampedLimit:
         return (speed_at_dissipation(_envelope_at(self._lower, w), self.damping),
                 speed_at_dissipation(_envelope_at(self._upper, w), self.damping))
 
+    def speed_ratio_bound(self, energy, speed, max_reduced_mass=math.inf):
+        """Upper bound of ``v / v_max(mu)`` over every collision whose transferable energy ``1/2 mu v^2`` is at most
+        ``energy``, whose normal speed ``v`` is at most ``speed`` and whose reduced mass is at most
+        ``max_reduced_mass``.
+
+        For a family of collisions known by bounds only (e.g. every point and direction of a link between two
+        instants): the damped verdict ``v <= v_max(mu)`` then holds for all of them where the result is at most 1.
+
+        **Derivation.** ``v <= min(V, sqrt(2 E / mu))``, ``mu <= mu_hi`` and ``v_max`` is non-increasing in ``mu``
+        (module docstring). On nodes ``mu_0 < ... < mu_m`` (:data:`RATIO_NODES_PER_DECADE` per decade over
+        :data:`RATIO_MASS_RANGE`), with ``mu_c = 2 E / V^2`` and ``mu_J`` the first node above ``min(mu_c, mu_hi)`` (or
+        the last): for ``mu <= min(mu_c, mu_hi)`` (and below ``mu_0``) the ratio is at most ``V / v_max(mu_J)``; on a
+        cell ``[mu_j, mu_j+1]`` above ``mu_c`` that reaches below ``mu_hi``, at most ``sqrt(2 E / mu_j) / v_max(mu_j+1)``;
+        beyond the last node (where ``mu_hi`` is) ``v^2 / v_max^2 <= 2 E / (mu v_max^2) <= E / (mu G(v_max)) =
+        E / (mu g*(mu)) <= E / (mu_m g*(mu_m))``, since ``G(v) <= v^2 / 2`` and ``mu g*(mu)``, the lower envelope of the
+        lines ``mu G(u_k) + W_k`` with ``G(u_k) >= 0``, is non-decreasing. So
+
+            ratio <= max(V / v_max(mu_J), sqrt(2 E) max over those cells of c_j),   c_j = 1 / (sqrt(mu_j) v_max(mu_j+1)),
+
+        with ``c = 1 / sqrt(2 mu_m g*(mu_m))`` for the tail; the cells' maxima come from a sparse table built once per
+        limit. A cell loses at most a factor ``sqrt(mu_j+1 / mu_j) v_max(mu_j) / v_max(mu_j+1)`` (about 1e-3).
+
+        Parameters
+        ----------
+        energy, speed : array_like
+            ``E`` [J] and ``V`` [m/s], >= 0 (``inf`` allowed: then the result is ``inf``).
+        max_reduced_mass : array_like
+            ``mu_hi`` [kg], > 0: e.g. ``M_h`` for a free body part (the reduced mass is below it), ``inf`` for a clamped
+            one, or a bound of the robot's effective mass. Broadcast with ``energy`` and ``speed``.
+
+        Returns
+        -------
+        ndarray
+            The bound (0 where ``E`` or ``V`` is 0).
+        """
+        e, v, cap = np.broadcast_arrays(np.asarray(energy, float), np.asarray(speed, float),
+                                        np.asarray(max_reduced_mass, float))
+        if np.any(np.isnan(e) | (e < 0)) or np.any(np.isnan(v) | (v < 0)):
+            raise ValueError("energy and speed must be numbers >= 0 (inf allowed)")
+        if np.any(~(cap > 0)):
+            raise ValueError(f"max_reduced_mass must be > 0 [kg], got {np.min(cap)!r}")
+        mu, v_max, levels, tail = _ratio_table(self)
+        out = np.zeros(e.shape)
+        live = (e > 0) & (v > 0)
+        if not live.any():
+            return out
+        el, vl, hi = e[live], v[live], cap[live]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            mu_c = np.where(np.isfinite(vl), 2.0 * el / (vl * vl), 0.0)
+            j = np.clip(np.searchsorted(mu, np.minimum(mu_c, hi), side="right"), 0, mu.size - 1)
+            first = np.where(v_max[j] > 0, vl / v_max[j], np.inf)
+            # the cells j .. top that start below mu_hi (cell k: [mu_k, mu_k+1]), and the tail where mu_hi is beyond
+            top = np.minimum(np.searchsorted(mu, hi, side="left") - 1, mu.size - 2)
+            cells = _range_max(levels, j, top)
+            cells = np.where(hi > mu[-1], np.maximum(cells, tail), cells)
+            r = np.maximum(first, np.sqrt(2.0 * el) * cells)
+        out[live] = np.where(np.isnan(r), np.inf, r)
+        return out
+
     @cached_property
     def error_bound(self) -> float:
         """Largest relative width ``1 - lower / upper`` of :meth:`max_speed_bracket` over reduced masses from
@@ -213,6 +272,45 @@ class DampedLimit:
         mu = np.geomspace(1e-3, 1e6, 4001)
         lo, hi = self.max_speed_bracket(mu)
         return float(np.max(1.0 - lo / hi))
+
+
+#: Nodes per decade of reduced mass of :meth:`DampedLimit.speed_ratio_bound`'s table, and the masses [kg] it spans
+#: (beyond the upper end a closed-form tail; below the lower end the largest safe speed there).
+RATIO_NODES_PER_DECADE = 2000
+RATIO_MASS_RANGE = (1e-6, 1e8)
+
+
+@lru_cache(maxsize=256)
+def _ratio_table(limit: DampedLimit):
+    """Nodes ``mu_j`` [kg] over :data:`RATIO_MASS_RANGE`, ``v_max(mu_j)`` [m/s], the sparse table of the cells' ``c_j``
+    (level ``k``: the maxima over ``2^k`` consecutive cells) and the tail's ``c`` of :meth:`DampedLimit.speed_ratio_bound`."""
+    lo, hi = RATIO_MASS_RANGE
+    mu = np.geomspace(lo, hi, int(round(math.log10(hi / lo) * RATIO_NODES_PER_DECADE)) + 1)
+    v_max = limit.max_speed(mu)
+    with np.errstate(divide="ignore"):
+        cell = 1.0 / (np.sqrt(mu[:-1]) * v_max[1:])
+        tail = float(1.0 / np.sqrt(2.0 * mu[-1] * limit.dissipation_budget(mu[-1])))
+    levels = [cell]
+    while 2 ** len(levels) <= cell.size:
+        prev, w = levels[-1], 2 ** (len(levels) - 1)
+        levels.append(np.maximum(prev[:-w], prev[w:]))
+    return mu, v_max, tuple(levels), tail
+
+
+def _range_max(levels, first, last):
+    """Per element the largest cell value from index ``first`` to ``last`` (inclusive; 0 where ``last < first``), from
+    a sparse table ``levels``."""
+    first, last = np.asarray(first), np.asarray(last)
+    empty = last < first
+    f = np.where(empty, 0, first)
+    n = np.where(empty, 1, last - first + 1)
+    k = np.floor(np.log2(n)).astype(int)
+    out = np.zeros(f.shape)
+    for lev in np.unique(k):
+        sel = k == lev
+        tab = levels[lev]
+        out[sel] = np.maximum(tab[f[sel]], tab[(f + n - 2 ** lev)[sel]])
+    return np.where(empty, 0.0, out)
 
 
 def _limit_speed(contact, delta, force_limit, pressure_limit, damping):
