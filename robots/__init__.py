@@ -26,7 +26,7 @@ from .model import (DEFAULT_ACCELERATION_LIMIT, DEFAULT_LINK_RADIUS, Assumption,
 from .paths import JointPath, cartesian_line, cartesian_path, frame_pose, solve_ik
 from .sites import MAX_SAMPLED_SITES, add_site, add_sites, sample_sites
 from .targets import Target, TargetStates, segment_names, target, target_states, targets_of, worst_energy
-from .bounds import ChainConstants, chain_constants, energy_bound
+from .bounds import ChainConstants, chain_constants, energy_bound, speed_bound
 from .ur import PAPER_LINK_RADIUS, UR_GEAR_RATIO, UR_ROTOR_INERTIA, ur3, ur5, ur_armature
 from .ur_eseries import ur3e, ur5e, ur10e, ur16e, ur20, ur_e_armature
 
@@ -38,6 +38,6 @@ __all__ = [
     "iiwa14", "joint_states", "local_jacobians", "panda", "sample_sites", "site_energy", "site_jacobians",
     "site_joints", "site_kinematics", "site_layout", "solve_ik", "ur3", "ur3e", "ur5", "ur5e", "ur10e", "ur16e", "ur20",
     "ur_armature", "ur_e_armature", "urdf_link_radii", "with_armature", "with_payload",
-    "ChainConstants", "Target", "TargetStates", "chain_constants", "energy_bound", "segment_names", "target",
+    "ChainConstants", "Target", "TargetStates", "chain_constants", "energy_bound", "segment_names", "speed_bound", "target",
     "target_states", "targets_of", "worst_energy",
 ]

@@ -55,12 +55,34 @@ instants and a Lipschitz step (``sup |f| <= (|f_a| + |f_b| + h sup |f'|) / 2``) 
     |D''| <= 2(w'^2 + |w||w''|)/K_lo + 4|w||w'||K'|/K_lo^2 + w^2|K''|/K_lo^2 + 2 w^2 K'^2/K_lo^3,
     |phi''| <= (n'^2 + |n||n''|)/D_lo + 2|n||n'||D'|/D_lo^2 + 1/2 n^2 |D''|/D_lo^2 + n^2 D'^2/D_lo^3.
 
-Over a segment (``xi`` in ``[0, L]``) every bound is taken over its points: lengths at both ends (convex), the
-quadratic forms' eigenvalues on 9 points of the segment widened by their Lipschitz constant in ``xi``.
+The lower bound of ``D`` is the larger of ``c |theta|^2 + w_lo^2 / K_hi`` and ``1 - dw - h sup|D'|``: at ``t_a``,
+``D(theta, t_a) = theta^T (W_a(xi) + c I) theta`` is 1 at the part's middle (the whitening) and within ``dw`` of it over
+the part (Weyl), and ``D`` moves by at most ``h sup|D'|`` over the interval.
 
-What it does not cover: prismatic joints (refused), and the damped tissue's and separation monitoring's ratios (their
-own bounds, in the planner). Measured on the paper scenario at the certificate's sample spacing (0.2-0.6 ms): the bound
-exceeds the sampled values by 2-6e-5 of the energy budget where the dense true excess is 4e-9.
+Over a segment (``xi`` in ``[0, L]``) every bound is taken over its points: lengths at both ends (convex), the
+quadratic forms' eigenvalues at the middle of the part widened by their change over it (Weyl: the linear and quadratic
+coefficients in ``xi - mid``), the Cauchy-Schwarz defect ``rho`` per part. A segment is bounded whole, then, where that
+is above the limit, in 8 equal parts (the largest of theirs).
+
+**Where the whitening fails.** Near a point of a segment on a joint's axis (or in a direction the robot can hardly
+move the point in, clamped) ``W`` is nearly singular, ``|theta|`` unbounded, and the bound above infinite or loose. There
+(where it is not below the limit) the energy of every collision of a point moved by the chain's joints ``C`` is bounded
+by their kinetic energy ``T_C = 1/2 qdot_C^T M_CC qdot_C`` (:func:`chain_kinetic_bound`: Cauchy-Schwarz in the metric
+of the Schur complement, which is at most ``M_CC``), itself bounded over the interval by a chord with the same
+kinematic rates; the smaller of the two bounds is kept.
+
+**The reduced mass** along a unit direction ``u = theta / |theta|`` is ``|theta|^2 / (u^T (W + c I) u |theta|^2)``
+with ``theta^T (W + c I) theta >= D(theta, t) >= D_lo`` (Cauchy-Schwarz, above) and ``|theta| <= snorm``: at most
+``snorm^2 / D_lo`` over the part and the interval (its ``judge``).
+
+**The speed of every point** (:func:`speed_bound`, for the damped tissue's verdict ``v <= v_max(mu)``, which needs the
+speed besides the energy: :meth:`vsensor.DampedLimit.speed_ratio_bound`): ``|v(t)| <= (|v_a| + |v_b| + h nu1) / 2``
+with ``nu1`` as above, ``|v|`` at an instant largest at one end of a segment (``v`` is affine along it).
+
+What it does not cover: prismatic joints (refused: the planner then judges the checked instants only, and says so),
+and separation monitoring's ratios (judged at the checked instants, and said so). Validated in
+``tests/test_every_point.py`` against dense evaluation (25 instants inside each interval of 50-150 ms, every point every
+1 mm, the UR5, Panda and iiwa 14, free and clamped): never below it.
 """
 
 from __future__ import annotations
@@ -73,7 +95,7 @@ import numpy as np
 from .model import Robot
 from .targets import Target, TargetStates, worst_energy
 
-__all__ = ["ChainConstants", "chain_constants", "chain_kinetic_bound", "energy_bound", "shared_terms"]
+__all__ = ["ChainConstants", "chain_constants", "chain_kinetic_bound", "energy_bound", "shared_terms", "speed_bound"]
 
 _XI_POINTS = 8
 
@@ -216,11 +238,16 @@ def _quad(A0, A1, B0, B1, mid, memo=None, name=None):
     coefficients in ``delta = xi - mid``. Its coefficients in ``xi`` (three matrix products) are kept in ``memo``
     under ``name``, for the other parts of the same target."""
     if memo is None or name not in memo:
-        P = (A0 @ B0, A0 @ B1 + A1 @ B0, A1 @ B1)
+        if memo is not None and memo.get("point"):  # a site (xi = 0 only): the value alone
+            P = (A0 @ B0, None, None)
+        else:
+            P = (A0 @ B0, A0 @ B1 + A1 @ B0, A1 @ B1)
         if memo is None:
             memo = {}
         memo[name] = P
     P0, P1, P2 = memo[name]
+    if P1 is None:
+        return P0, None, None
     return P0 + mid * (P1 + mid * P2), P1 + 2.0 * mid * P2, P2
 
 
@@ -303,19 +330,19 @@ def chain_kinetic_bound(robot: Robot, chain, M_a, M_b, dq_a, dq_b, motion, h):
 
 def shared_terms(robot: Robot, Minv_a, M_a, M_b, motion, h):
     """What every target's bound on the same intervals shares (module docstring): the bounds of the unit-``M_a``
-    joint vector's entries, the generalised eigenvalues of ``(M_b, M_a)`` and of ``(armature, M_a)``, and the bounds
-    of ``|K'|`` and ``|K''|``."""
-    cc = chain_constants(robot)
+    joint vector's entries, the range of ``K(t_b) / K(t_a)`` (the generalised eigenvalues of ``(M_b, M_a)``), and the
+    bounds of ``|K'|`` and ``|K''|``."""
     vsup, asup, _ = motion
     yrow = np.sqrt(np.maximum(np.diagonal(Minv_a, axis1=1, axis2=2), 0.0))  # |y_i| <= sqrt((M_a^-1)_ii)
     K1c, K2 = _kinetic_rates(robot, yrow, vsup, asup)
+    # K(t_b) / K(t_a) lies in the eigenvalues of L^-1 M_b L^-T (M_a = L L^T): within 1 +- the largest absolute row sum
+    # of L^-1 (M_b - M_a) L^-T (Gershgorin; the configuration moves little between checked instants)
     Li = np.linalg.inv(np.linalg.cholesky(M_a))
-    kb = np.linalg.eigvalsh(Li @ M_b @ np.swapaxes(Li, 1, 2))
-    karm = np.linalg.eigvalsh(Li @ (cc.armature[None, :, None] * np.swapaxes(Li, 1, 2)))
-    # K(t_a) = 1, K(t_b) within kb: |K'| <= |K_b - K_a| / h + h/2 sup|K''| (mean value, Taylor)
-    K1 = np.minimum(K1c, np.maximum(np.abs(kb[:, 0] - 1.0), np.abs(kb[:, -1] - 1.0)) / h + 0.5 * h * K2)
-    k_lo = np.maximum(karm[:, 0], np.minimum(1.0, kb[:, 0]) - h * h / 8.0 * K2)
-    k_hi = np.maximum(1.0, kb[:, -1]) + h * h / 8.0 * K2
+    spread = np.max(np.sum(np.abs(Li @ (M_b - M_a) @ np.swapaxes(Li, 1, 2)), axis=2), axis=1)
+    # K(t_a) = 1, K(t_b) within 1 +- spread: |K'| <= spread / h + h/2 sup|K''| (mean value, Taylor)
+    K1 = np.minimum(K1c, spread / h + 0.5 * h * K2)
+    k_lo = 1.0 - spread - h * h / 8.0 * K2
+    k_hi = 1.0 + spread + h * h / 8.0 * K2
     return {"yrow": yrow, "K1": K1, "K2": K2, "k_lo": k_lo, "k_hi": k_hi}
 
 
@@ -415,7 +442,37 @@ def _part_bound(robot, tgt, a, b, Minv_a, Minv_b, M_b, dq_a, dq_b, E_a, E_b, mot
         phi2 = ((n1 ** 2 + n0 * n2) / dl + 2 * n0 * n1 * D1 / dl ** 2 + 0.5 * n0 ** 2 * D2 / dl ** 2
                 + n0 ** 2 * D1 ** 2 / dl ** 3)
         bound = lead + h * h / 8.0 * phi2
-    return np.where(ok & np.isfinite(bound), bound, np.inf)
+        # the reduced mass along a unit direction u = theta / |theta| (theta = S eta) is |theta|^2 / D(theta, t) at
+        # most, and |theta| <= snorm: at most snorm^2 / d_lo over the part and the interval
+        mass = np.where(ok, snorm ** 2 / dl, np.inf)
+    return np.where(ok & np.isfinite(bound), bound, np.inf), mass
+
+
+def speed_bound(robot: Robot, a: TargetStates, b: TargetStates, dq_a, dq_b, motion, h, x0=0.0, x1=None):
+    """Upper bound [m/s] (n,) of the speed ``|v|`` of every point ``xi`` in ``[x0, x1]`` [m] of the target (default
+    all of it) at every instant of each interval.
+
+    ``|v(t)| <= (|v_a| + |v_b| + h nu1) / 2`` (a Lipschitz step from both ends, ``nu1`` the bound of ``|v'|`` of the
+    module docstring for a point within ``max(|p(x0)|, |p(x1)|)`` of its joint's origin); ``|v|`` at an instant is
+    largest at one end of the span (``v`` is affine along it). Other arguments as :func:`energy_bound`'s."""
+    tgt: Target = a.target
+    if tgt.still:
+        return np.zeros(h.size)
+    x1 = tgt.length if x1 is None else x1
+    cc = chain_constants(robot)
+    vsup, asup, _ = motion
+    idx = list(tgt.chain)
+    d = cc.offset[list(tgt.chain_joints)]
+    rho = max(np.linalg.norm(tgt.start + x0 * tgt.axis), np.linalg.norm(tgt.start + x1 * tgt.axis))
+    R, C1, _ = _columns(d, rho, *_rates(vsup, asup, idx))
+    nu1 = np.sum(asup[:, idx] * R, axis=1) + np.sum(vsup[:, idx] * C1, axis=1)
+
+    def ends(ts, dq):
+        v0 = np.einsum("nij,nj->ni", ts.J0, dq)
+        v1 = np.einsum("nij,nj->ni", ts.J1, dq)
+        return np.maximum(np.linalg.norm(v0 + x0 * v1, axis=1), np.linalg.norm(v0 + x1 * v1, axis=1))
+
+    return 0.5 * (ends(a, dq_a) + ends(b, dq_b) + h * nu1)
 
 
 def _defect(tgt, a, b, Minv_a, Minv_b, M_b, c, x0, x1, memo=None):
@@ -441,7 +498,7 @@ def _rows(ts: TargetStates, rows) -> TargetStates:
 
 
 def energy_bound(robot: Robot, a: TargetStates, b: TargetStates, Minv_a, Minv_b, M_a, M_b, dq_a, dq_b, E_a, E_b,
-                 motion, h, human_mass, *, shared=None, parts: int = 8, limit=None):
+                 motion, h, human_mass, *, shared=None, parts: int = 8, limit=None, judge=None):
     """Upper bound of the worst-direction energy over a target at every instant of each interval (module docstring).
 
     Parameters
@@ -468,43 +525,68 @@ def energy_bound(robot: Robot, a: TargetStates, b: TargetStates, Minv_a, Minv_b,
         the whole segment in one part exceeds ``limit``.
     limit : float, optional
         [J]: intervals whose one-part bound is at most this need no finer one (default: every interval gets
-        ``parts``).
+        ``parts``). Not used with ``judge``.
+    judge : callable, optional
+        ``judge(E, V, mu) -> ratios (m, H)`` for bounds (m,) of the energy [J], of the speed of every point [m/s]
+        (:func:`speed_bound`) and of the reduced mass of every point and direction [kg] (``|theta|^2 / D`` is at most
+        ``snorm^2 / D_lo``, module docstring; ``inf`` where there is none) over a part of the target: the ratios to
+        their limits of H hazards, non-decreasing in each argument (e.g. energy over budget, or a damped speed
+        ratio, :meth:`vsensor.DampedLimit.speed_ratio_bound`). Each part is judged with its own three bounds (closer
+        than the largest energy with the largest mass of different parts); rows with a ratio above 1 get the
+        finer parts and the kinetic bound.
 
     Returns
     -------
     ndarray (n,)
-        The bound [J] (``inf`` where the stated quantities give none).
+        The bound [J] (``inf`` where the stated quantities give none); with ``judge``, also the ratios (n, H): per
+        hazard the smallest over the coverings tried (the whole target, its parts, the kinetic bound) of the largest
+        over their parts.
     """
     tgt: Target = a.target
     n = h.size
     if tgt.still:
-        return np.zeros(n)
+        return (np.zeros(n), judge(np.zeros(n), np.zeros(n), np.full(n, np.inf))) if judge else np.zeros(n)
     c = 1.0 / human_mass if np.isfinite(human_mass) else 0.0
     if shared is None:
         shared = shared_terms(robot, Minv_a, M_a, M_b, motion, h)
     L = tgt.length
     above = -np.inf if limit is None else limit
+    args = (robot, tgt, a, b, Minv_a, Minv_b, M_b, dq_a, dq_b, E_a, E_b, motion, h, c, shared, {"point": L == 0})
 
-    def with_kinetic(out):  # where the bound is above the limit (or none), the chain's kinetic energy may be lower
-        rows = np.nonzero(~(out <= above))[0]
-        if rows.size:
-            kin = chain_kinetic_bound(robot, tgt.chain, M_a[rows], M_b[rows], dq_a[rows], dq_b[rows],
-                                      tuple(m[rows] for m in motion), h[rows])
-            out[rows] = np.minimum(out[rows], kin)
-        return out
+    def part(sub, x0, x1):
+        """Energy bound, and with a judge its ratios, over the points [x0, x1] of the rows of ``sub``."""
+        e, mass = _part_bound(*sub, x0, x1)
+        if judge is None:
+            return e, None
+        sa, sb, dqa, dqb, mot, hh = sub[2], sub[3], sub[7], sub[8], sub[11], sub[12]
+        return e, judge(e, speed_bound(robot, sa, sb, dqa, dqb, mot, hh, x0, x1), mass)
 
-    args = (robot, tgt, a, b, Minv_a, Minv_b, M_b, dq_a, dq_b, E_a, E_b, motion, h, c, shared, {})
-    if L == 0:
-        return with_kinetic(_part_bound(*args, 0.0, 0.0))
-    out = _part_bound(*args, 0.0, L)
-    rows = np.nonzero(out > above)[0]
-    if parts <= 1 or rows.size == 0:
-        return with_kinetic(out)
-    sub = (robot, tgt, _rows(a, rows), _rows(b, rows), Minv_a[rows], Minv_b[rows], M_b[rows], dq_a[rows], dq_b[rows],
-           E_a[rows], E_b[rows], tuple(m[rows] for m in motion), h[rows], c, {k: v[rows] for k, v in shared.items()}, {})
-    cuts = np.linspace(0.0, L, int(parts) + 1)
-    fine = np.full(rows.size, -np.inf)
-    for x0, x1 in zip(cuts[:-1], cuts[1:]):
-        fine = np.maximum(fine, _part_bound(*sub, float(x0), float(x1)))
-    out[rows] = np.minimum(out[rows], fine)
-    return with_kinetic(out)
+    def over(e, r):  # the rows a finer bound may help: above the limit
+        return (np.max(r, axis=1) > 1.0) if r is not None else (e > above)
+
+    out, ratio = part(args, 0.0, L)
+    rows = np.nonzero(over(out, ratio))[0] if L > 0 and parts > 1 else np.zeros(0, dtype=np.intp)
+    if rows.size:
+        sub = (robot, tgt, _rows(a, rows), _rows(b, rows), Minv_a[rows], Minv_b[rows], M_b[rows], dq_a[rows],
+               dq_b[rows], E_a[rows], E_b[rows], tuple(m[rows] for m in motion), h[rows], c,
+               {k: v[rows] for k, v in shared.items()}, {})
+        cuts = np.linspace(0.0, L, int(parts) + 1)
+        fine, fine_r = np.full(rows.size, -np.inf), None
+        for x0, x1 in zip(cuts[:-1], cuts[1:]):
+            e, r = part(sub, float(x0), float(x1))
+            fine = np.maximum(fine, e)
+            fine_r = r if fine_r is None or r is None else np.maximum(fine_r, r)
+        out[rows] = np.minimum(out[rows], fine)
+        if ratio is not None:
+            ratio[rows] = np.minimum(ratio[rows], fine_r)
+    # where the bound is above the limit (or none), the chain's kinetic energy may be lower
+    rows = np.nonzero(~(np.max(ratio, axis=1) <= 1.0) if ratio is not None else ~(out <= above))[0]
+    if rows.size:
+        kin = chain_kinetic_bound(robot, tgt.chain, M_a[rows], M_b[rows], dq_a[rows], dq_b[rows],
+                                  tuple(m[rows] for m in motion), h[rows])
+        out[rows] = np.minimum(out[rows], kin)
+        if ratio is not None:
+            v = speed_bound(robot, _rows(a, rows), _rows(b, rows), dq_a[rows], dq_b[rows],
+                            tuple(m[rows] for m in motion), h[rows])
+            ratio[rows] = np.minimum(ratio[rows], judge(kin, v, np.full(rows.size, np.inf)))
+    return (out, ratio) if judge is not None else out
