@@ -30,9 +30,20 @@ shrink by ``(v / v_max)^2``. The reported peak force and pressure are those of t
 The collision direction of ``mode="worst"`` is the one of the largest transferable energy
 (:func:`robots.site_energy`). Without damping that is exactly the worst direction; with damping the worst one
 maximises ``v_n(u) / v_max(mu(u))`` instead, which differs as far as ``sqrt(mu) v_max(mu)`` is not constant in
-``mu`` (it varies by a few per cent over two decades of mass). On the paper scenario a scan of directions found
-the worst ratio 1.3e-7 above the reported one (d = 3 s/m), well inside ``MARGIN``; this is measured, not a
-bound.
+``mu`` (it varies by a few per cent over two decades of mass): the sampled ``speed_ratio`` is of the largest-energy
+direction, and the bound between the checked instants (below), which covers every direction and both instants of
+each interval, is what makes the verdict hold for every direction.
+
+**Between the checked instants** (a timed trajectory with its pieces). Per interval between consecutive checked
+instants and per target, :func:`robots.energy_bound` bounds the transferable energy of every point and direction at
+every instant (the derivation is :mod:`robots.bounds`'s docstring). An undamped hazard's ratio there is
+``bound / E*``. A damped hazard is judged per part of the target with three bounds over the part and the interval,
+the energy, the speed of every point (:func:`robots.speed_bound`) and the reduced mass of every direction: the
+largest ``v / v_max(mu)`` over every collision within them (:meth:`vsensor.DampedLimit.speed_ratio_bound`, whose
+docstring derives it). The bound is looser than the samples where the largest safe energy ``1/2 mu v_max(mu)^2``
+varies over the masses of the target's directions (the bound knows the heaviest direction, not which direction
+carries the energy). An interval whose bound exceeds the limit while both ends pass is halved by the engine
+(:func:`planner.engine.refined_check`) and slowed where that does not prove it.
 """
 
 from __future__ import annotations
@@ -104,10 +115,12 @@ class HazardReport:
     bound_ratio : float or None
         An upper bound of the peak force / limit and pressure / limit at every instant between the checked ones
         and every point of the site (a whole link segment: every point of it): the peak at the bound of the
-        transferable energy (:func:`robots.energy_bound`); None where only the checked instants are judged.
+        transferable energy (:func:`robots.energy_bound`). For a damped hazard, of its verdict's ratio ``v / v_max(mu)``
+        over every direction (module docstring; at most 1 keeps both limits). None where only the checked instants
+        are judged.
     gap : float or None
         The largest difference, over the intervals between checked instants, between that bound and the larger
-        sampled ratio at the interval's two ends (what the bound adds to the samples).
+        sampled ratio at the interval's two ends (what the bound adds to the samples; damped: of the speed ratio).
     scope : str
         ``"every instant"`` (the bound holds between the checked instants) or ``"checked instants"``.
     """
@@ -157,8 +170,9 @@ class HazardReport:
         limit = "its limit" if self.margin == 0 else f"its limit less a {100 * self.margin:g} % margin"
         damped = "" if self.speed_ratio is None else (f", damping {self.damping:g} s/m, {self.speed_ratio:.4f} x "
                                                       f"its largest safe speed")
+        of = "" if self.speed_ratio is None else " its largest safe speed"
         between = ("" if self.bound_ratio is None else
-                   f"; at most {self.bound_ratio:.4f} x at every instant between the checked ones")
+                   f"; at most {self.bound_ratio:.4f} x{of} at every instant between the checked ones")
         return (f"site {self.site!r} on {self.label!r} {verb} {self.sampled_ratio:.4f} x {limit} at gamma = "
                 f"{self.worst_gamma:.3f} (t = {self.worst_time:.3f} s; {what}, normal speed {self.worst_speed:.3g} "
                 f"m/s, effective mass {self.worst_effective_mass:.3g} kg{damped}{between})")
@@ -220,6 +234,32 @@ def hazard_energy(robot, hazards, q, dq, mode, human_position=None, *, states=No
             mass[:, k] = effective_mass[:, j]
             energy[:, k] = _energy(speed[:, k], mass[:, k], m_h)
     return energy, speed, mass
+
+
+#: Intervals between checked instants bounded together first (:meth:`PFLConstraint._between`): a run of up to this many
+#: consecutive ones within one piece of smooth acceleration.
+COARSE = 10
+
+
+def _runs(rows, t, breaks, size):
+    """Runs of consecutive interval indices ``rows`` (increasing) of the samples ``t``, each of at most ``size``
+    intervals and none across a sample at one of the times ``breaks`` (where the acceleration may step): the first
+    and the last interval of each run, (r,) each."""
+    if rows.size == 0:
+        return rows, rows
+    at_break = np.zeros(t.size, dtype=bool)
+    if breaks.size:
+        tol = 1e-12 * max(float(abs(t[-1])), 1.0)
+        k = np.clip(np.searchsorted(breaks, t), 1, breaks.size) - 1
+        near = np.minimum(np.abs(t - breaks[k]), np.abs(t - breaks[np.minimum(k + 1, breaks.size - 1)]))
+        at_break = near <= tol
+    start = np.r_[True, (np.diff(rows) != 1) | at_break[rows[1:]]]
+    first, last = [], []
+    for s0, s1 in zip(np.nonzero(start)[0], np.r_[np.nonzero(start)[0][1:], rows.size]):
+        for c in range(s0, s1, size):
+            first.append(rows[c])
+            last.append(rows[min(c + size, s1) - 1])
+    return np.array(first, dtype=np.intp), np.array(last, dtype=np.intp)
 
 
 def _peak_ratio(hazard, energy):
@@ -315,6 +355,19 @@ def _reduced(mass, human_mass):
     return mu
 
 
+def _damped_ratio(limit: vs.DampedLimit, speed, mass, human_mass):
+    """``v / v_max(mu)`` (n,) at samples of normal speed ``speed`` [m/s] and effective mass ``mass`` [kg] (0 where not
+    moving towards the person, inf where ``v_max`` is 0)."""
+    mu = _reduced(mass, human_mass)
+    ratio = np.zeros(speed.size)
+    moving = speed > 0
+    if moving.any():
+        v_max = limit.max_speed(mu[moving])
+        with np.errstate(divide="ignore"):
+            ratio[moving] = np.where(v_max > 0, speed[moving] / v_max, np.inf)
+    return ratio
+
+
 def check_damped_samples(hazards, limits, t, gamma, speed, mass):
     """Exact damped check of timed samples (module docstring): :func:`check_samples` for damped hazards.
 
@@ -339,11 +392,7 @@ def check_damped_samples(hazards, limits, t, gamma, speed, mass):
         v = speed[:, k]
         mu = _reduced(mass[:, k], h.human_mass)
         moving = v > 0
-        ratio = np.zeros(v.size)
-        if moving.any():
-            v_max = limit.max_speed(mu[moving])
-            with np.errstate(divide="ignore"):
-                ratio[moving] = np.where(v_max > 0, v[moving] / v_max, np.inf)
+        ratio = _damped_ratio(limit, v, mass[:, k], h.human_mass)
         over = ratio > 1.0
         factor[over] = np.maximum(factor[over], np.maximum(ratio[over] ** 2, 1.0 + 1e-6))
         i = int(np.argmax(ratio))
@@ -484,19 +533,22 @@ class PFLConstraint:
                 entries[k] = r
             factor = np.maximum(factor, f)
         between = None
-        if budget.size and getattr(points, "pieces", None) is not None and points.q.shape[0] >= 2:
-            between, entries = self._between(points, energy, budget, entries)
+        if getattr(points, "pieces", None) is not None and points.q.shape[0] >= 2:
+            between, entries = self._between(points, energy, speed, mass, entries)
         return Check(tuple(entries), factor, between)
 
-    def _between(self, points: Points, energy, budget, entries):
-        """The bound between consecutive (time-ordered) samples of every undamped hazard (:func:`robots.energy_bound`):
-        per interval the largest ``bound / E*``, and the entries with their bound, gap and scope.
+    def _between(self, points: Points, energy, speed, mass, entries):
+        """The bound between consecutive (time-ordered) samples of every hazard: per interval the largest ratio over the
+        limit in ``sdot^2`` terms (``bound / E*`` undamped, the squared speed-ratio bound damped), and the entries with
+        their bound, gap and scope.
 
-        The bound of an interval depends only on the trajectory (its pieces) and the interval's two instants: it is
-        kept for the same pieces, so that checking a sample set again after adding instants (the engine's halving
-        of open intervals) bounds only the intervals that are new."""
-        robot, states = self.robot, points.states
-        t = points.time
+        Per (site, M_h) the bounds of the transferable energy (:func:`robots.energy_bound`) and, where a damped hazard
+        needs it, of the speed of every point (:func:`robots.speed_bound`) over each interval; a damped hazard's bound
+        is then :meth:`vsensor.DampedLimit.speed_ratio_bound` of the two. The bounds of an interval depend only on the
+        trajectory (its pieces) and the interval's two instants: they are kept for the same pieces, so that checking a
+        sample set again after adding instants (the engine's halving of open intervals) bounds only the intervals that
+        are new."""
+        robot, t = self.robot, points.time
         if np.any(np.diff(t) <= 0):
             raise ValueError("the samples must be in increasing time order for the bound between them")
         entries = list(entries)
@@ -504,7 +556,7 @@ class PFLConstraint:
         try:
             robots.bounds.chain_constants(robot)
         except ValueError as exc:  # a joint the bounds are not derived for: the checked instants only, saying why
-            for k in budget:
+            for k in range(len(self.hazards)):
                 entries[k] = replace(entries[k], scope=f"checked instants ({exc})")
             return np.zeros(n), tuple(entries)
         memo = self._memo
@@ -512,44 +564,55 @@ class PFLConstraint:
             memo.clear()
             memo["pieces"] = points.pieces
         keys = {}
-        for k in budget:
-            hz = self.hazards[k]
+        for k, hz in enumerate(self.hazards):
             keys.setdefault((hz.site, hz.human_mass), []).append(k)
         spans = list(zip(t[:-1].tolist(), t[1:].tolist()))
         known = {key: memo.setdefault(key, {}) for key in keys}
-        todo = np.array([i for i, sp in enumerate(spans) if any(sp not in known[key] for key in keys)], dtype=np.intp)
+        need = {key: np.array([sp not in known[key] for sp in spans], dtype=bool) for key in keys}
+        todo = np.nonzero(np.logical_or.reduce(list(need.values())))[0] if keys else np.zeros(0, dtype=np.intp)
         if todo.size:
-            ia, ib = todo, todo + 1
-            Minv = states.inverse_mass_matrix
-            Ma, Mb = np.linalg.inv(Minv[ia]), np.linalg.inv(Minv[ib])
-            motion = points.pieces.interval_motion(t[ia], t[ib])  # |qdot|, |qddot|, |qdddot| over each
-            h = t[ib] - t[ia]
-            shared = robots.bounds.shared_terms(robot, Minv[ia], Ma, Mb, motion, h)
-            sub = states.take(np.r_[ia, ib])
-            for key, ks in keys.items():
-                site, human_mass = key
-                tgt = robots.target(robot, site)
-                ts = robots.target_states(robot, sub, tgt)
-                m = todo.size
-                a = robots.TargetStates(tgt, ts.G0[:m], ts.G1[:m], ts.J0[:m], ts.J1[:m], ts.rotation[:m])
-                b = robots.TargetStates(tgt, ts.G0[m:], ts.G1[m:], ts.J0[m:], ts.J1[m:], ts.rotation[m:])
-                e = energy[:, ks[0]]
-                limit = min(self.hazards[k].energy_budget for k in ks)
-                bound = robots.energy_bound(robot, a, b, Minv[ia], Minv[ib], Ma, Mb, points.dq[ia], points.dq[ib],
-                                            e[ia], e[ib], motion, h, human_mass, shared=shared, limit=limit)
-                store = known[key]
-                for i, v in zip(todo.tolist(), bound.tolist()):
-                    store[spans[i]] = v
+            # first over longer spans (runs of up to COARSE intervals within one piece of smooth acceleration): where
+            # that bound is within every hazard's limit it holds for each interval in the run, which then needs no
+            # bound of its own
+            first, last = _runs(todo, t, points.pieces.acceleration_breaks(), COARSE)
+            long_ = last > first
+            if long_.any():
+                ca, cb = first[long_], last[long_] + 1
+                coarse = self._bound_spans(points, energy, keys, ca, cb, {key: np.ones(ca.size, bool) for key in keys})
+                for key, got in coarse.items():
+                    ok = np.max(got[:, 1:], axis=1) <= 1.0
+                    for f, l_, row, good in zip(first[long_].tolist(), last[long_].tolist(), got, ok.tolist()):
+                        if good:
+                            for i in range(f, l_ + 1):
+                                known[key][spans[i]] = tuple(row.tolist())
+                            need[key][f:l_ + 1] = False
+            todo = np.nonzero(np.logical_or.reduce(list(need.values())))[0]
+            if todo.size:
+                fine = self._bound_spans(points, energy, keys, todo, todo + 1, {key: need[key][todo] for key in keys})
+                for key, got in fine.items():
+                    rows = todo[need[key][todo]]
+                    for i, row in zip(rows.tolist(), got):
+                        known[key][spans[i]] = tuple(row.tolist())
         ratio = np.zeros(n)
         for key, ks in keys.items():
-            bound = np.array([known[key][sp] for sp in spans]) if n else np.zeros(0)
-            for k in ks:
+            got = np.array([known[key][sp] for sp in spans]).reshape(n, 1 + len(ks))
+            bound_e = got[:, 0]
+            for col, k in enumerate(ks, start=1):
                 hz = self.hazards[k]
-                r = bound / hz.energy_budget
+                r = got[:, col]
+                if self._route[k]:  # damped: the speed ratio v / v_max(mu), in sdot^2 terms its square
+                    limit = self._limits[k]
+                    r_speed = np.sqrt(r)
+                    at = _damped_ratio(limit, speed[:, k], mass[:, k], hz.human_mass)
+                    inside = at <= 1.0
+                    bound_of, ends = r_speed, np.maximum(at[:-1], at[1:])
+                else:
+                    inside = energy[:, k] <= hz.energy_budget
+                    bound_of = _peak_ratio(hz, bound_e)
+                    ends = _peak_ratio(hz, np.maximum(energy[:-1, k], energy[1:, k]))
                 # where the hazard fails at a checked instant its entry fails already (and the interval is slowed
                 # for it); a hazard without a bound on some interval is judged at its checked instants (below):
                 # neither hides the other hazards' bounds there
-                inside = energy[:, k] <= hz.energy_budget
                 judged = inside[:-1] & inside[1:] & np.isfinite(r)
                 ratio = np.maximum(ratio, np.where(judged, r, 0.0))
                 e0 = entries[k]
@@ -559,12 +622,62 @@ class PFLConstraint:
                     entries[k] = replace(e0, scope="checked instants")
                     continue
                 worst = int(np.argmax(r)) if n else 0
-                bound_ratio = _peak_ratio(hz, float(bound[worst])) if n else e0.sampled_ratio
-                ends = np.maximum(energy[:-1, k], energy[1:, k])
-                gaps = _peak_ratio(hz, bound) - _peak_ratio(hz, ends)
+                bound_ratio = float(np.atleast_1d(bound_of)[worst]) if n else e0.sampled_ratio
+                gaps = np.atleast_1d(bound_of) - ends
                 entries[k] = replace(e0, bound_ratio=bound_ratio, gap=float(np.max(gaps)) if gaps.size else 0.0,
                                      scope="every instant", passed=bool(e0.passed and np.all(r[judged] <= 1.0)))
         return ratio, tuple(entries)
+
+    def _judge(self, ks):
+        """For :func:`robots.energy_bound`: the ratios (m, len(ks)) in ``sdot^2`` terms of the hazards ``ks`` of one
+        (site, M_h) at bounds of the energy [J], the speed [m/s] and the reduced mass [kg] (m,): ``E / E*``
+        undamped, the square of :meth:`vsensor.DampedLimit.speed_ratio_bound` damped."""
+        hazards = [(self.hazards[k], self._limits.get(k)) for k in ks]
+
+        def judge(e, v, mu):
+            out = np.empty((e.size, len(hazards)))
+            for j, (hz, limit) in enumerate(hazards):
+                if limit is None:
+                    out[:, j] = e / hz.energy_budget
+                else:
+                    out[:, j] = limit.speed_ratio_bound(e, v, np.minimum(mu, hz.human_mass)) ** 2
+            return np.where(np.isnan(out), np.inf, out)
+
+        return judge
+
+    def _bound_spans(self, points: Points, energy, keys, ia, ib, rows):
+        """Per (site, M_h) key, :func:`robots.energy_bound` [J] and its judged ratios (:meth:`_judge`) over the spans
+        from sample ``ia`` to sample ``ib`` (m,) where ``rows[key]`` (m,) is set: {key: array (rows, 1 + hazards) of
+        the energy bound and each hazard's ratio}. What the targets share is computed once."""
+        robot, states, t = self.robot, points.states, points.time
+        Minv = states.inverse_mass_matrix
+        used, where = np.unique(np.r_[ia, ib], return_inverse=True)  # each sample once
+        wa, wb = where[:ia.size], where[ia.size:]
+        M = np.linalg.inv(Minv[used])
+        Ma, Mb = M[wa], M[wb]
+        motion = points.pieces.interval_motion(t[ia], t[ib])  # |qdot|, |qddot|, |qdddot| over each span
+        h = t[ib] - t[ia]
+        shared = robots.bounds.shared_terms(robot, Minv[ia], Ma, Mb, motion, h)
+        sub = states.take(used)
+        out = {}
+        for key, ks in keys.items():
+            sel = np.nonzero(rows[key])[0]
+            if sel.size == 0:
+                out[key] = np.zeros((0, 1 + len(ks)))
+                continue
+            site, human_mass = key
+            tgt = robots.target(robot, site)
+            ts = robots.target_states(robot, sub, tgt)
+            ra, rb = wa[sel], wb[sel]
+            a = robots.TargetStates(tgt, ts.G0[ra], ts.G1[ra], ts.J0[ra], ts.J1[ra], ts.rotation[ra])
+            b = robots.TargetStates(tgt, ts.G0[rb], ts.G1[rb], ts.J0[rb], ts.J1[rb], ts.rotation[rb])
+            e = energy[:, ks[0]]
+            bound_e, ratios = robots.energy_bound(
+                robot, a, b, Minv[ia[sel]], Minv[ib[sel]], Ma[sel], Mb[sel], points.dq[ia[sel]], points.dq[ib[sel]],
+                e[ia[sel]], e[ib[sel]], tuple(x[sel] for x in motion), h[sel], human_mass,
+                shared={k: v[sel] for k, v in shared.items()}, judge=self._judge(ks))
+            out[key] = np.column_stack([bound_e, ratios])
+        return out
 
     def settings(self) -> dict:
         s = self.spec

@@ -524,6 +524,15 @@ class TimedPieces:
         out.append(jerk + jerk_err)
         return tuple(out)
 
+    def acceleration_breaks(self) -> np.ndarray:
+        """Times [s] (increasing) where the acceleration may step: none where the pieces carry the jerk (a
+        jerk-limited timing, C^2 samples); else where one grid or stamp interval (:attr:`interval`) ends and the next
+        begins (TOPP-RA's ``sddot`` steps at the grid points; a cubic Hermite's acceleration at the stamps)."""
+        if self.jerk2 is not None or self.size < 2:
+            return np.zeros(0)
+        p = np.nonzero(np.diff(self.interval) != 0)[0] + 1
+        return np.asarray(self.time(p, np.zeros(p.size)), float)
+
     def interval_motion(self, start, end=None):
         """Bounds of ``|qdot|``, ``|qddot|``, ``|qdddot|`` over each interval ``[start_k, end_k]`` (or, with ``start``
         alone, between consecutive increasing times): the largest of :meth:`motion_bounds` over the pieces the

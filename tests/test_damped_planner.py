@@ -43,9 +43,10 @@ GRIDPOINTS = 250
 RATE = 1000.0  # [Hz] the independent re-check's sampling
 AT_RISK = 40  # samples per site and criterion (undamped energy, normal speed)
 TAU_END, TAU_POINTS = 3.0, 4001  # dimensionless integration time (undamped peak at ~1.5) and dense-output points
-#: Durations [s] of the retimes at GRIDPOINTS, measured when these tests were written: undamped (the energy
-#: budget route), d = 1 and d = 3 s/m.
-DURATIONS = {"pressure": (3.525768200065122, 3.3641, 3.3543), "force": (3.6931472356617974, 3.5249, 3.3596)}
+#: Durations [s] of the retimes at GRIDPOINTS, as measured: undamped (the energy budget route), d = 1 and d = 3 s/m
+#: (with the damped bound between the checked instants; judged at the checked instants only the pressure case at
+#: d = 1 took 3.3641 s, the others the same).
+DURATIONS = {"pressure": (3.525768200065122, 3.3758, 3.3543), "force": (3.6931472356617974, 3.5249, 3.3596)}
 #: Paper scenario, gridpoints=1000, energy-budget route, before damping was added (commit 6cc71e9).
 PAPER_DURATION_BEFORE = 3.6926523628296617
 
@@ -244,8 +245,11 @@ def test_damped_retime_certified(damped_case):
         assert 0.0 < h.speed_ratio <= 1.0
         assert h.ratio <= 1.0
     worst = max(hazards, key=lambda h: h.speed_ratio)
-    assert worst.speed_ratio > 0.99  # the surrogate gives away ~0.2 %, the TOPP-RA margin 5e-5
+    # the surrogate gives away ~0.2 %, the TOPP-RA margin 5e-5, the bound between the checked instants up to 0.4 %
+    # here (test_damped_retime_not_needlessly_slow)
+    assert worst.speed_ratio > 0.99
     assert (worst.pressure_ratio if kind == "pressure" else worst.force_ratio) > 0.99
+    assert all(h.scope == "every instant" and h.speed_ratio <= h.bound_ratio <= 1.0 for h in hazards)
 
 
 def test_damped_retime_independent_peaks_within_limits(damped_case, independent):
@@ -261,7 +265,10 @@ def test_damped_retime_independent_peaks_within_limits(damped_case, independent)
 
 
 def test_damped_retime_not_needlessly_slow(damped_case, independent):
-    """The worst selected sample is close to the binding limit, and agrees with the certificate's worst ratio."""
+    """The worst selected sample is close to the binding limit, and agrees with the certificate's worst ratio. (The
+    bound between the checked instants knows the energy and the speed of the collisions there, not which mass goes
+    with which speed, and may slow the motion where the largest safe energy ``1/2 mu v_max(mu)^2`` varies with the
+    mass: by 0.4 % of the speed at most on these cases, measured.)"""
     kind, d, result = damped_case
     mine = max(float(np.max(s[f"{kind}_ratio"])) for s in independent.values())
     assert mine >= 0.99

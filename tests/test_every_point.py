@@ -73,8 +73,9 @@ class Evaluator:
                 axis = None if site.axis is None else np.asarray(site.axis, float)
                 self.parts.append((name, model.getFrameId(site.frame), np.zeros((1, 3)), axis, False))
 
-    def __call__(self, q, qd, human_mass):
-        """Per name, the largest energy over its points and admissible directions at ``(q, qd)``."""
+    def __call__(self, q, qd, human_mass, speeds=None):
+        """Per name, the largest energy over its points and admissible directions at ``(q, qd)``; and into the dict
+        ``speeds`` if given, per name the largest speed [m/s] of its points."""
         model, data = self.model, self.data
         M = pin.crba(model, data, q).copy()
         M = np.triu(M) + np.triu(M, 1).T + np.diag(self.robot.armature)
@@ -99,6 +100,8 @@ class Evaluator:
                 e1 = np.cross(w, [1.0, 0.0, 0.0] if abs(w[0]) < 0.9 else [0.0, 1.0, 0.0])
                 e1 /= np.linalg.norm(e1)
                 P = np.column_stack([e1, np.cross(w, e1)])
+            if speeds is not None:
+                speeds[name] = float(np.max(np.linalg.norm(Jp @ qd, axis=1)))
             G = np.einsum("ik,nkv->niv", P.T, Jp)
             if c > 0:
                 bvec = G @ qd
@@ -290,11 +293,14 @@ def test_bound_between_sparse_instants_covers_the_dense_worst(name, human_mass, 
     ev = Evaluator(robot, names)
     inside = [np.linspace(t[i], t[i + 1], 26)[1:-1] for i in range(h.size)]
     dense = {n: np.zeros(h.size) for n in names}
+    fastest = {n: np.zeros(h.size) for n in names}
     for i, ti in enumerate(inside):
         for qq, vv in zip(tr(ti), tr.velocity(ti)):
-            e = ev(qq, vv, human_mass)
+            sp = {}
+            e = ev(qq, vv, human_mass, sp)
             for n in names:
                 dense[n][i] = max(dense[n][i], e[n])
+                fastest[n][i] = max(fastest[n][i], sp[n])
     at = [ev(qq, vv, human_mass) for qq, vv in zip(q, qd)]
     for n in names:
         tgt = robots.target(robot, n)
@@ -308,8 +314,127 @@ def test_bound_between_sparse_instants_covers_the_dense_worst(name, human_mass, 
                                     M[1:], qd[:-1], qd[1:], exact[:-1], exact[1:], motion, h, human_mass)
         assert np.all(np.isfinite(bound)), n
         assert np.all(dense[n] <= bound * (1 + 1e-9)), (n, np.max(dense[n] / bound))
+        speed = robots.speed_bound(robot, _split(ts, rows), _split(ts, rows + 1), qd[:-1], qd[1:], motion, h)
+        assert np.all(fastest[n] <= speed * (1 + 1e-9)), (n, np.max(fastest[n] / speed))
         # its worst interval, optimised over t
         i = int(np.argmax(dense[n] / np.maximum(bound, 1e-300)))
         r = minimize_scalar(lambda x: -ev(tr(np.array([x]))[0], tr.velocity(np.array([x]))[0], human_mass)[n],
                             bounds=(t[i], t[i + 1]), method="bounded", options={"xatol": 1e-10})
         assert -r.fun <= bound[i] * (1 + 1e-9)
+
+
+# ------------------------------------------------------------------------------------------------ damped tissue
+
+def damped_worst(robot, names, hazard_limits, q, qd, step=1e-3, directions=360):
+    """The largest ``v / v_max(mu)`` over the points of the named targets (every ``step`` [m]) and the admissible
+    directions (``directions`` on the circle across a link, a Fibonacci sphere of ``4 directions`` for a site without
+    an axis, then an optimiser over the angle at the worst point), from pinocchio directly; ``v_max`` the damped
+    model's (:meth:`vsensor.DampedLimit.max_speed`). ``hazard_limits``: per name a list of (limit, M_h)."""
+    ev = Evaluator(robot, names, step)
+    model, data = ev.model, ev.data
+    M = pin.crba(model, data, q).copy()
+    M = np.triu(M) + np.triu(M, 1).T + np.diag(robot.armature)
+    Minv = np.linalg.inv(M)
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    best = 0.0
+    for name, fid, pts, axis, segment in ev.parts:
+        Jf = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        R = data.oMf[fid].rotation
+        Jp = Jf[:3][None] - np.cross((pts @ R.T)[:, :, None], Jf[3:][None], axis=1)
+        if axis is None:
+            k = np.arange(4 * directions) + 0.5
+            z = 1 - 2 * k / k.size
+            ph = math.pi * (1 + 5 ** 0.5) * k
+            U = np.column_stack([np.sqrt(1 - z * z) * np.cos(ph), np.sqrt(1 - z * z) * np.sin(ph), z])
+        else:
+            w = R @ axis
+            e1 = np.cross(w, [1.0, 0.0, 0.0] if abs(w[0]) < 0.9 else [0.0, 1.0, 0.0])
+            e1 /= np.linalg.norm(e1)
+            e2 = np.cross(w, e1)
+            ph = np.linspace(0.0, 2 * math.pi, directions, endpoint=False)
+            U = np.cos(ph)[:, None] * e1 + np.sin(ph)[:, None] * e2
+        v = Jp @ qd                                   # (p, 3)
+        n = v @ U.T                                   # (p, d)
+        W = np.einsum("pav,vw,pbw->pab", Jp, Minv, Jp)  # (p, 3, 3)
+        inv = np.einsum("da,pab,db->pd", U, W, U)
+        for lim, m_h in hazard_limits[name]:
+            c = 0.0 if math.isinf(m_h) else 1.0 / m_h
+            moving = n > 1e-12
+            mu = 1.0 / np.maximum(inv + c, 1e-300)
+            r = np.zeros(n.shape)
+            r[moving] = n[moving] / lim.max_speed(mu[moving])
+            i, j = np.unravel_index(int(np.argmax(r)), r.shape)
+            best = max(best, float(r[i, j]))
+            if axis is not None and r[i, j] > 0:  # the angle optimised at the worst point
+                def neg(a, i=i):
+                    u = math.cos(a) * e1 + math.sin(a) * e2
+                    nn = float(u @ v[i])
+                    if nn <= 1e-12:
+                        return 0.0
+                    return -nn / float(lim.max_speed(1.0 / max(float(u @ W[i] @ u) + c, 1e-300)))
+                dph = 2 * math.pi / directions
+                opt = minimize_scalar(neg, bounds=(ph[j] - dph, ph[j] + dph), method="bounded",
+                                      options={"xatol": 1e-10})
+                best = max(best, -float(opt.fun))
+    return best
+
+
+def _damped_limits(result):
+    out = {}
+    con = next(c for c in result.constraints if c.kind == "pfl")
+    for k, hz in enumerate(con.hazards):
+        out.setdefault(hz.site, []).append((planner.pfl.damped_limit_of(hz.contact, hz.force_limit, hz.pressure_limit),
+                                            hz.human_mass))
+    return out
+
+
+@pytest.mark.parametrize("case", ["corner C, forehead free", "wrist segments, hand clamped"])
+def test_damped_within_its_speed_limit_at_every_instant_point_and_direction(ur5, case):
+    """Damped tissue (d = 3 s/m): the certificate bounds the speed ratio v / v_max(mu) between the checked instants
+    and over every direction, and the damped model evaluated directly (every point every 1 mm, 360 directions and an
+    optimiser over the angle, 1 kHz and densely around the worst instants) stays within the largest safe speed.
+    The UR5 corner of the undamped case (site C, forehead, free) and a line covering wrist 2 and wrist 3 whole
+    (hand, clamped)."""
+    if case.startswith("corner"):
+        e = np.eye(6)
+        path, c = corner(np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0]), (e[1] + e[5]) / math.sqrt(2),
+                         (e[1] - e[5]) / math.sqrt(2), 1e-8)
+        spec = planner.SafetySpec(sites=("C",), body_region="forehead", contact="transient",
+                                  limit_set="quasi-static", damping=3.0)
+        grid = 300
+    else:
+        path = np.linspace([0.0, -1.2, 1.5, -1.9, -1.57, 0.0], [1.2, -0.9, 1.1, -1.8, -1.2, 0.9], 5)
+        spec = planner.SafetySpec(sites=("wrist_2_link", "wrist_3_link"), body_region="hand", contact="quasi-static",
+                                  damping=3.0)
+        c, grid = None, 100
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = planner.retime(ur5, path, spec, gridpoints=grid)
+    assert res.certificate.passed
+    entries = res.certificate.of("pfl")
+    assert all(x.scope == "every instant" and x.speed_ratio <= x.bound_ratio <= 1.0 for x in entries)
+    limits = _damped_limits(res)
+    names = sorted(limits)
+    tr = res.trajectory
+
+    def worst_at(times, step):
+        return np.array([damped_worst(ur5, names, limits, qq, vv, step=step)
+                         for qq, vv in zip(tr(times), tr.velocity(times))])
+
+    t = np.linspace(0.0, tr.duration, int(tr.duration * 1000.0) + 1)
+    coarse = worst_at(t, 1e-2)
+    around = [t[k] for k in np.argsort(coarse)[-3:]] + ([corner_time(res, c)] if c is not None else [])
+    worst = float(coarse.max())
+    for tc in around:
+        width = 2e-8 if c is not None and tc == around[-1] else 1e-3
+        tt = np.linspace(max(tc - width, 0.0), min(tc + width, tr.duration), 41)
+        fine = worst_at(tt, 1e-3)
+        worst = max(worst, float(fine.max()))
+        k = int(np.argmax(fine))
+        lo, hi = tt[max(k - 1, 0)], tt[min(k + 1, tt.size - 1)]
+        r = minimize_scalar(lambda x: -float(worst_at(np.array([x]), 1e-3)[0]), bounds=(lo, hi), method="bounded",
+                            options={"xatol": 1e-12})
+        worst = max(worst, -float(r.fun))
+    assert worst <= TOL
+    assert worst > 0.95  # the damped limit binds (the check is not vacuous)

@@ -53,6 +53,9 @@ class ZoneReport:
         Worst exact peak force / limit and pressure / limit of those contacts (:func:`vsensor.peak`),
         over the exposed body regions; 0 with ``pfl=False`` (no contact allowed: the speed ratio is the check).
     passed : bool
+    scope : str
+        What the check covers: ``"checked instants"`` (separation monitoring is judged at the checked instants, at
+        the robot's contact sites; no bound between them is derived).
     """
 
     site: str
@@ -69,6 +72,7 @@ class ZoneReport:
     force_ratio: float
     pressure_ratio: float
     passed: bool
+    scope: str = "checked instants"
     kind: ClassVar[str] = "ssm"
 
     @property
