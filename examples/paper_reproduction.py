@@ -47,6 +47,8 @@ def main(argv=None) -> None:
     path = scenarios.tool_line(robot, scenario, n=50)
     label = "UR5" if args.robot == "ur5" else robot.name
     print(f"Paper scenario: {label}, tool on a straight line, sites {scenario.site_note}")
+    print(f"  covers these {len(sites)} points, as the paper does (a certificate of the whole robot covers every "
+          f"point of every link segment: the default of planner.SafetySpec)")
     print(f"  tool line: {np.max(path.position_error) * 1e3:.4f} mm worst IK tracking error over {len(path.s)} points")
     spec = SafetySpec(sites=sites, body_region="forehead", contact="transient", limit_set="quasi-static")
     print("  body region: forehead, free (M_h = 4.4 kg), ISO/TS 15066 quasi-static limits 130 N, 130 N/cm^2\n")

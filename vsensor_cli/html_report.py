@@ -43,32 +43,36 @@ __all__ = ["Cover", "NOT_PROMISED", "PASSED_MEANS", "ReportInputs", "check_repor
 
 #: What a passed certificate says (README, "What the certificate means — and what it does not promise").
 PASSED_MEANS = (
-    "A passed certificate says: along this geometric path, with this timing, at every checked instant (at least 10 "
-    "samples per TOPP-RA grid interval and every 1 ms controller tick), a hypothetical collision of each listed site "
-    "with each listed body region — in the worst direction across the link (or the chosen mode), on a limb with the "
-    "link both across it and lying along it, with the modelled effective mass of the robot at that site (motor "
-    "armature included) and the body part's ISO/TS 15066 Table A.3 mass (or clamped) — would stay at or below the "
-    "chosen Table A.2 force and pressure limits (less the spec's margin) according to the one-layer nonlinear contact "
-    "model with an undamped two-mass collision; and that every joint stays within its position, velocity and "
-    "acceleration limits at every instant of the motion (the exact largest values over every piece of the "
-    "trajectory, on both sides of every junction), and within its torque limits, when given, at the checked "
-    "instants. Each entry records the region (and on a limb the "
-    "orientation), masses, limits, the energy budget E*, the worst ratios and where they occur; the settings record "
-    "the model used, the robot's motor inertia (armature_kg_m2) and where its parameters come from, assumptions "
-    "marked (robot_sources; a payload added with robots.with_payload is listed there).")
+    'A passed certificate says: along this geometric path, with this timing, at every instant of the motion, a '
+    'hypothetical collision of every point of each covered link segment (by default every link segment of the robot, '
+    "robot.links: the centre line of each link's cylinder) and of each listed site with each listed body region — in "
+    'the worst direction across the link (or the chosen mode), on a limb with the link both across it and lying along'
+    " it, with the modelled effective mass of the robot at that point (motor armature included) and the body part's "
+    'ISO/TS 15066 Table A.3 mass (or clamped) — would stay at or below the chosen Table A.2 force and pressure limits'
+    " (less the spec's margin) according to the one-layer nonlinear contact model with an undamped two-mass "
+    'collision. The exact model is evaluated at the checked instants (at least 10 samples per TOPP-RA grid interval, '
+    "every 1 ms controller tick, and more where the bound asks), and between them an upper bound holds (each hazard's"
+    ' bound_ratio, gap and scope: "every instant"; with damped tissue the bound is of the speed ratio v / v_max(μ)). '
+    'And that every joint stays within its position, velocity and acceleration limits at every '
+    'instant of the motion (the exact largest values over every piece of the trajectory, on both sides of every '
+    'junction), and within its torque limits, when given, at the checked instants. Each entry records the region (and'
+    ' on a limb the orientation), masses, limits, the energy budget E*, the worst ratios and where they occur; the '
+    "settings record the model used, the robot's motor inertia (armature_kg_m2) and where its parameters come from, "
+    'assumptions marked (robot_sources; a payload added with robots.with_payload is listed there).')
 
 #: What the certificate does not promise (README, the same section), one item each.
 NOT_PROMISED = (
     "that the model's parameters are right for a real person: the forehead tissue law is calibrated to the "
     "standard, not measured; the UR5 motor inertia is an estimate (deliberately high); λ = π/2 was measured for "
     "cylinders only;",
-    "anything about sites, tools, payloads or body regions that are not listed (a payload counts only when it is on "
-    "the robot model, a tool hits only where it has a site), or clamping geometries the two-mass model does not "
-    "describe; a link lying along a limb is a line over the whole overlap, so a partial overlap where only the "
-    "limb's end (elbow, shoulder) lies on the link is not modelled;",
-    "collision safety (force, pressure, separation), joint torques or a position-dependent joint speed limit (the "
-    "FR3's) between the checked instants, or that the robot tracks the trajectory exactly (controller error, payload "
-    "changes, stopping behaviour are outside it);",
+    "anything about points of the robot, tools, payloads or body regions that are not covered (only the listed "
+    "sites and link segments are; a payload counts only when it is on the robot model, a tool hits only where it "
+    "has a site), or clamping geometries the two-mass model does not describe; a link lying along a limb is a line "
+    "over the whole overlap, so a partial overlap where only the limb's end (elbow, shoulder) lies on the link is "
+    "not modelled;",
+    "between the checked instants: speed and separation monitoring, joint torques or a "
+    "position-dependent joint speed limit (the FR3's) (their entries say what they cover); nor that the robot tracks "
+    "the trajectory exactly (controller error, payload changes, stopping behaviour are outside it);",
     "without a jerk limit (jerk_limit, --jerk-limit, --controller franka), that the controller accepts the timing's "
     "jerk: TOPP-RA's constant-acceleration segments switch the acceleration at once, and a controller that limits "
     "jerk (libfranka does, for the Panda and the FR3, whose jerk limits the certificate records) smooths those "

@@ -126,7 +126,9 @@ def spec_options(p):
     """The safety spec (``--spec`` and the options over it) and the robot options."""
     g = p.add_argument_group("safety spec (options override --spec)")
     g.add_argument("--spec", metavar="FILE", help="YAML/JSON spec file with keys " + ", ".join(SPEC_KEYS))
-    g.add_argument("--sites", metavar="A,B,C", help="contact sites to protect (default: all sites of the robot)")
+    g.add_argument("--sites", metavar="A,B,C",
+                   help="contact sites and link segments to protect, by name (default: every link segment of the "
+                        "robot, every point of each, or its sites if it has no link segments; replay: its sites)")
     g.add_argument("--body-region", dest="body_region", metavar="NAME[,NAME]",
                    help="body-region preset(s) every site may hit, or 'all' (default forehead)")
     g.add_argument("--contact", choices=CONTACTS,
