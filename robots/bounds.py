@@ -73,7 +73,8 @@ kinematic rates; the smaller of the two bounds is kept.
 
 **The reduced mass** along a unit direction ``u = theta / |theta|`` is ``|theta|^2 / (u^T (W + c I) u |theta|^2)``
 with ``theta^T (W + c I) theta >= D(theta, t) >= D_lo`` (Cauchy-Schwarz, above) and ``|theta| <= snorm``: at most
-``snorm^2 / D_lo`` over the part and the interval (its ``judge``).
+``snorm^2 / D_lo`` over the part and the interval (its ``judge``); and along a given direction at most ``1 / D_lo`` times
+its value at ``t_a`` (:func:`mass_growth`: ``u^T (W + c I) u >= D_lo u^T C_a u``).
 
 **The speed of every point** (:func:`speed_bound`, for the damped tissue's verdict ``v <= v_max(mu)``, which needs the
 speed besides the energy: :meth:`vsensor.DampedLimit.speed_ratio_bound`): ``|v(t)| <= (|v_a| + |v_b| + h nu1) / 2``
@@ -95,7 +96,8 @@ import numpy as np
 from .model import Robot
 from .targets import Target, TargetStates, worst_energy
 
-__all__ = ["ChainConstants", "chain_constants", "chain_kinetic_bound", "energy_bound", "shared_terms", "speed_bound"]
+__all__ = ["ChainConstants", "chain_constants", "chain_kinetic_bound", "energy_bound", "mass_growth", "shared_terms",
+           "speed_bound"]
 
 _XI_POINTS = 8
 
@@ -445,19 +447,22 @@ def _part_bound(robot, tgt, a, b, Minv_a, Minv_b, M_b, dq_a, dq_b, E_a, E_b, mot
         # the reduced mass along a unit direction u = theta / |theta| (theta = S eta) is |theta|^2 / D(theta, t) at
         # most, and |theta| <= snorm: at most snorm^2 / d_lo over the part and the interval
         mass = np.where(ok, snorm ** 2 / dl, np.inf)
-    return np.where(ok & np.isfinite(bound), bound, np.inf), mass
+        growth = np.where(ok, 1.0 / dl, np.inf)
+    return np.where(ok & np.isfinite(bound), bound, np.inf), mass, growth
 
 
-def speed_bound(robot: Robot, a: TargetStates, b: TargetStates, dq_a, dq_b, motion, h, x0=0.0, x1=None):
+def speed_bound(robot: Robot, a: TargetStates, b: TargetStates, dq_a, dq_b, motion, h, x0=0.0, x1=None, *,
+                acceleration: bool = False):
     """Upper bound [m/s] (n,) of the speed ``|v|`` of every point ``xi`` in ``[x0, x1]`` [m] of the target (default
-    all of it) at every instant of each interval.
+    all of it) at every instant of each interval; with ``acceleration``, also the bound ``nu1`` [m/s^2] (n,) of
+    ``|dv/dt|`` there.
 
     ``|v(t)| <= (|v_a| + |v_b| + h nu1) / 2`` (a Lipschitz step from both ends, ``nu1`` the bound of ``|v'|`` of the
     module docstring for a point within ``max(|p(x0)|, |p(x1)|)`` of its joint's origin); ``|v|`` at an instant is
     largest at one end of the span (``v`` is affine along it). Other arguments as :func:`energy_bound`'s."""
     tgt: Target = a.target
     if tgt.still:
-        return np.zeros(h.size)
+        return (np.zeros(h.size), np.zeros(h.size)) if acceleration else np.zeros(h.size)
     x1 = tgt.length if x1 is None else x1
     cc = chain_constants(robot)
     vsup, asup, _ = motion
@@ -472,7 +477,27 @@ def speed_bound(robot: Robot, a: TargetStates, b: TargetStates, dq_a, dq_b, moti
         v1 = np.einsum("nij,nj->ni", ts.J1, dq)
         return np.maximum(np.linalg.norm(v0 + x0 * v1, axis=1), np.linalg.norm(v0 + x1 * v1, axis=1))
 
-    return 0.5 * (ends(a, dq_a) + ends(b, dq_b) + h * nu1)
+    out = 0.5 * (ends(a, dq_a) + ends(b, dq_b) + h * nu1)
+    return (out, nu1) if acceleration else out
+
+
+def mass_growth(robot: Robot, a: TargetStates, b: TargetStates, Minv_a, Minv_b, M_b, dq_a, dq_b, motion, h, human_mass,
+                *, shared):
+    """``g`` (n,): along every admissible unit direction ``u`` of the target's points, the reduced mass (with
+    ``M_h = human_mass``) at every instant of each interval is at most ``g`` times its value at the interval's start.
+
+    With ``theta = S eta`` proportional to ``u`` (``|eta| = 1``, ``S = C_a^-1/2``, ``C_a = W_a + c I``), ``theta^T (W(t)
+    + c I) theta >= D(theta, t) >= D_lo`` (module docstring) and ``|S^-1 u|^2 = u^T C_a u``, so ``u^T (W(t) + c I) u >=
+    D_lo u^T C_a u``: ``g = 1 / D_lo`` (``inf`` where the stated quantities give none). Arguments as
+    :func:`energy_bound`'s (``shared`` from :func:`shared_terms`)."""
+    tgt: Target = a.target
+    n = h.size
+    if tgt.still:
+        return np.full(n, np.inf)
+    c = 1.0 / human_mass if np.isfinite(human_mass) else 0.0
+    zero = np.zeros(n)
+    return _part_bound(robot, tgt, a, b, Minv_a, Minv_b, M_b, dq_a, dq_b, zero, zero, motion, h, c, shared,
+                       {"point": tgt.length == 0}, 0.0, tgt.length)[2]
 
 
 def _defect(tgt, a, b, Minv_a, Minv_b, M_b, c, x0, x1, memo=None):
@@ -555,7 +580,7 @@ def energy_bound(robot: Robot, a: TargetStates, b: TargetStates, Minv_a, Minv_b,
 
     def part(sub, x0, x1):
         """Energy bound, and with a judge its ratios, over the points [x0, x1] of the rows of ``sub``."""
-        e, mass = _part_bound(*sub, x0, x1)
+        e, mass, _ = _part_bound(*sub, x0, x1)
         if judge is None:
             return e, None
         sa, sb, dqa, dqb, mot, hh = sub[2], sub[3], sub[7], sub[8], sub[11], sub[12]
