@@ -430,12 +430,14 @@ def test_offline_retime_never_exceeds_allowed_speed(robot, waypoints, distance, 
         i = int(np.argmax(ratio))
         assert ratio[i] <= 1.0 + 1e-6, f"site {site}: {ratio[i]:.8f} x v_allow at t = {t[i]:.4f} s"
         worst = max(worst, ratio[i])
-    assert worst > 0.999  # the distance bound is active somewhere (the check can fail)
+    # the distance bound is active somewhere (the check can fail); the bound between the checked instants slows the
+    # motion a little where it does not prove them (0.3 % of the speed here, measured)
+    assert worst > 0.995
     rep = max(res.certificate.zones, key=lambda r: r.speed_ratio)
     assert rep.speed_ratio == pytest.approx(worst, abs=1e-3)
     if pfl:
         assert all(max(r.force_ratio, r.pressure_ratio) <= 1.0 for r in res.certificate.zones)
-        assert max(r.force_ratio for r in res.certificate.zones) > 0.99  # a contact at the PFL limit
+        assert max(r.force_ratio for r in res.certificate.zones) > 0.98  # a contact near the PFL limit
 
 
 def test_distance_buys_speed(robot, waypoints):
@@ -597,3 +599,71 @@ def test_cli_replay_bad_trajectory_and_options(replay_files, tmp_path, capsys):
         err = capsys.readouterr().err
         assert err.startswith("vsensor") and "error:" in err and message in err and "Traceback" not in err
     assert not out.exists()
+
+
+# ------------------------------------------------------------------------- between the checked instants
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.0, 4.0), min_size=2, max_size=2), st.lists(st.floats(0.0, 2.0), min_size=2, max_size=2),
+       st.booleans())
+def test_allowed_speed_non_decreasing_in_distance_and_pfl_speed(d, vp, measured):
+    """The bound between the checked instants rests on v_allow(d, v_PFL) growing with both (planner.ssm.between),
+    with the closed form and with measured stopping data."""
+    m = (ssm.SeparationModel(stopping=ssm.StoppingData([0.25, 0.5, 1.0], [0.2, 0.3, 0.45], [0.03, 0.08, 0.25]))
+         if measured else ssm.DEFAULT_SEPARATION)
+    lo_d, hi_d = sorted(d)
+    lo_v, hi_v = sorted(vp)
+    base = ssm.allowed_speed(lo_d, lo_v, m)
+    assert ssm.allowed_speed(hi_d, lo_v, m) >= base - 1e-12
+    assert ssm.allowed_speed(lo_d, hi_v, m) >= base - 1e-12
+
+
+def test_offline_speed_within_v_allow_at_every_instant_of_a_corner(robot):
+    """A corner between (e2 + e6)/sqrt 2 and (e2 - e6)/sqrt 2 rounded to 1e-8 rad, the sites moving down towards a
+    zone (combined SSM and PFL): site C moves sqrt 2 faster inside the corner for a few nanoseconds. The certificate bounds the speed
+    ratio between its checked instants, and the independent re-check (every 0.2 ms, 20001 instants within 20 ns of
+    the corner, an optimiser over t at the worst ones) stays within v_allow."""
+    from scipy.optimize import minimize_scalar
+    from test_every_point import corner, corner_time
+
+    e = np.eye(6)
+    path, c = corner(Q0, (e[1] + e[5]) / math.sqrt(2), (e[1] - e[5]) / math.sqrt(2), 1e-8)
+    zone = ssm.BoxZone([-1.0, -0.5, -0.6], [0.0, 0.3, -0.15], name="bench")  # the sites move down towards it
+    res = ssm.retime(robot, path, SPEC, [zone], gridpoints=150)
+    assert res.certificate.passed
+    reps = res.certificate.zones
+    assert all(r.scope == "every instant" and r.speed_ratio <= r.bound_ratio <= 1.0 + ssm.SPEED_TOLERANCE
+               for r in reps)
+    traj = res.trajectory
+    m = ssm.DEFAULT_SEPARATION
+
+    def ratio(t):
+        t = np.atleast_1d(t)
+        q, qd = traj(t), traj.velocity(t)
+        out = np.zeros(t.size)
+        for site in SPEC.sites:
+            pos, vel, lam, axis = site_state(robot, q, qd, site)
+            diff = zone.nearest(pos) - pos
+            dist = np.linalg.norm(diff, axis=1)
+            n = diff / dist[:, None]
+            closing = np.sum(n * vel, axis=1)
+            vp = independent_pfl_closing(lam, n, vel, axis, SPEC, robot, site)
+            va = independent_allowed(np.maximum(dist - robot.sites[site].impactor.radius, 0.0), vp, m)
+            out = np.maximum(out, np.where(closing > 0, closing / va, 0.0))
+        return out
+
+    tc = corner_time(res, c)
+    t = np.unique(np.r_[np.arange(0.0, traj.duration, 2e-4), traj.duration,
+                        np.linspace(tc - 2e-8, tc + 2e-8, 20001)])
+    r = ratio(t)
+    worst = float(r.max())
+    for k in np.argsort(r)[-3:]:
+        lo, hi = t[max(k - 1, 0)], t[min(k + 1, t.size - 1)]
+        opt = minimize_scalar(lambda x: -float(ratio(x)[0]), bounds=(lo, hi), method="bounded",
+                              options={"xatol": 1e-13})
+        worst = max(worst, -float(opt.fun))
+    assert worst <= 1.0 + 1e-6
+    # the re-check finds the certificate's sampled worst, and the bound is above what it finds (inside the corner the
+    # joint acceleration spikes, so the bound there is loose, and the engine slowed the corner for it)
+    assert worst >= max(r.speed_ratio for r in reps) * (1 - 1e-6)
+    assert worst <= max(r.bound_ratio for r in reps)

@@ -61,22 +61,24 @@ limit scales with a speed override. A site inside a zone (``d = 0``) has no dire
 counts as closing speed and the largest effective mass over all directions (``1/lambda_min(J M^-1 J^T)``)
 is used, which bounds both models.
 
-Offline (:func:`retime`): at every TOPP-RA grid point, per site and zone, ``sdot^2 <= (v_allow(d) / c)^2``
-with ``c`` the closing speed per unit ``sdot``; the result is re-checked densely (as
+Offline (:func:`retime`): at every TOPP-RA grid point, per site and zone, ``sdot^2 <= (1 - PLAN_MARGIN)
+(v_allow(d) / c)^2`` with ``c`` the closing speed per unit ``sdot``; the result is re-checked densely (as
 :func:`planner.certify`): closing speed ``<= v_allow(d)`` and, for the speed at which the robot would
 reach the person if it braked as modelled (:func:`contact_speed`), the exact :func:`vsensor.peak`
-force and pressure within the ISO/TS 15066 limits in both contact models. Online (:func:`speed_override`): the largest factor
+force and pressure within the ISO/TS 15066 limits in both contact models; between the checked instants an upper
+bound of ``c / v_allow`` holds (:mod:`.between`, from the site's speed, acceleration and reduced-mass bounds). Online (:func:`speed_override`): the largest factor
 ``k`` in [0, 1] such that ``k`` times every closing speed is at most ``v_allow(d)``.
 
 Package layout: :mod:`.separation` (the model, its sourced defaults and closed forms), :mod:`.zones` (human
 zones), :mod:`.approach` (site kinematics and the two contact models along the approach, :func:`closing_state`),
 :mod:`.override` (online :func:`speed_override`), :mod:`.ramp` (:func:`ramp_override`, that override
-ramped within the joint limits), :mod:`.replay` (a trajectory played through it), :mod:`.offline` (:class:`ZoneConstraint`, the zones as a constraint
-of the retime engine, and :func:`retime`, :func:`certify`).
+ramped within the joint limits), :mod:`.replay` (a trajectory played through it), :mod:`.offline`
+(:class:`ZoneConstraint`, the zones as a constraint of the retime engine, and :func:`retime`, :func:`certify`),
+:mod:`.between` (the bound of the speed ratio between the checked instants).
 """
 
 from .approach import closing_state
-from .offline import SPEED_TOLERANCE, ZoneConstraint, ZoneReport, certify, retime
+from .offline import PLAN_MARGIN, SPEED_TOLERANCE, ZoneConstraint, ZoneReport, certify, retime
 from .override import speed_override
 from .ramp import ramp_override
 from .replay import Replay, replay
@@ -86,5 +88,5 @@ from .separation import (DECELERATION, DEFAULT_SEPARATION, HUMAN_SPEED, INTRUSIO
 from .zones import BoxZone, CapsuleZone, PointZone
 
 __all__ = ["BoxZone", "CapsuleZone", "DECELERATION", "DEFAULT_SEPARATION", "HUMAN_SPEED", "INTRUSION_DISTANCE",
-           "REACTION_TIME", "ROBOT_UNCERTAINTY", "SENSOR_UNCERTAINTY", "PointZone", "Replay", "SPEED_TOLERANCE", "SeparationModel", "StoppingData", "ZoneConstraint", "ZoneReport", "allowed_speed", "certify", "closing_state",
+           "PLAN_MARGIN", "REACTION_TIME", "ROBOT_UNCERTAINTY", "SENSOR_UNCERTAINTY", "PointZone", "Replay", "SPEED_TOLERANCE", "SeparationModel", "StoppingData", "ZoneConstraint", "ZoneReport", "allowed_speed", "certify", "closing_state",
            "contact_speed", "intrusion_distance", "protective_distance", "ramp_override", "replay", "retime", "speed_override"]

@@ -1,16 +1,18 @@
 """Offline speed and separation monitoring: the human zones of a cell as one safety constraint of the retime
 engine, and the SSM retime and certificate (thin calls of :func:`planner.retime` and :func:`planner.certify`).
 
-At each grid point, per site and zone, ``sdot^2 <= (1 - MARGIN) (v_allow(d) / c)^2`` with ``c`` the closing
+At each grid point, per site and zone, ``sdot^2 <= (1 - PLAN_MARGIN) (v_allow(d) / c)^2`` with ``c`` the closing
 speed per unit ``sdot`` (only where ``c > 0``). The dense check: closing speed <= v_allow(d) (relative
 tolerance :data:`SPEED_TOLERANCE`) and, for the contact the braking model predicts (:func:`contact_speed`),
 the exact :func:`vsensor.peak` force and pressure within the ISO/TS 15066 limits. A sample closing in too
-fast asks ``sdot^2`` to shrink by ``(c / v_allow)^2``.
+fast asks ``sdot^2`` to shrink by ``(c / v_allow)^2``. Between the checked instants an upper bound of the speed
+ratio holds (:mod:`planner.ssm.between`); an interval whose bound exceeds 1 while both ends pass is halved by the
+engine and slowed where that does not prove it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import numpy as np
@@ -18,18 +20,25 @@ import numpy as np
 import robots
 import vsensor as vs
 
-from ..constraints import MARGIN, Check, GridBound, Points
+from ..constraints import Check, GridBound, Points
 from ..engine import certify as _certify_any
 from ..engine import retime as _retime_any
 from ..spec import SafetySpec
 from .approach import approach_state, pfl_closing_speed, refuse_damped_pfl, site_pairs, site_states
+from .between import closing_bound, closing_ratio_bound, inverse_mass_floor, normal_bound, site_mass_growth
 from .separation import SeparationModel, allowed_speed_of, contact_speed, separation_model
 from .zones import as_zones
 
-__all__ = ["SPEED_TOLERANCE", "ZoneConstraint", "ZoneReport", "certify", "retime"]
+__all__ = ["PLAN_MARGIN", "SPEED_TOLERANCE", "ZoneConstraint", "ZoneReport", "certify", "retime"]
 
 #: Relative tolerance of the dense speed check (round-off of the closed form).
 SPEED_TOLERANCE = 1e-9
+
+#: Relative margin of the grid bound on ``sdot^2`` (instead of :data:`planner.MARGIN`): the bound between the checked
+#: instants (:mod:`planner.ssm.between`) exceeds the samples by a first-order term in their spacing, so a trajectory
+#: planned at 1e-4 below the limit is proven only after many halvings (the paper line 0.3 m from an operator: 54 s
+#: instead of 0.05 s); 5e-3 in ``sdot^2`` (0.25 % of the speed) lets a few prove it (2.8 s, 0.23 % longer), measured.
+PLAN_MARGIN = 5e-3
 
 
 @dataclass(frozen=True)
@@ -54,8 +63,15 @@ class ZoneReport:
         over the exposed body regions; 0 with ``pfl=False`` (no contact allowed: the speed ratio is the check).
     passed : bool
     scope : str
-        What the check covers: ``"checked instants"`` (separation monitoring is judged at the checked instants, at
-        the robot's contact sites; no bound between them is derived).
+        What the speed check covers: ``"every instant"`` (an upper bound of the speed ratio holds between the checked
+        instants, :mod:`planner.ssm.between`) or ``"checked instants"`` (no bound is derived: a joint the bounds are
+        not derived for, or a trajectory checked without its pieces). Always at the robot's contact sites.
+    bound_ratio : float or None
+        That upper bound of closing speed / v_allow over every instant between the checked ones; None where only the
+        checked instants are judged.
+    gap : float or None
+        The largest difference over the intervals between checked instants between the bound and the larger sampled
+        speed ratio at the interval's two ends.
     """
 
     site: str
@@ -73,19 +89,25 @@ class ZoneReport:
     pressure_ratio: float
     passed: bool
     scope: str = "checked instants"
+    bound_ratio: float | None = None
+    gap: float | None = None
     kind: ClassVar[str] = "ssm"
 
     @property
     def ratio(self) -> float:
-        """The largest of the speed, force and pressure ratios."""
-        return max(self.speed_ratio, self.force_ratio, self.pressure_ratio)
+        """The largest of the speed, force and pressure ratios (and of the speed ratio's bound between the checked
+        instants)."""
+        r = max(self.speed_ratio, self.force_ratio, self.pressure_ratio)
+        return r if self.bound_ratio is None else max(r, self.bound_ratio)
 
     def summary(self) -> str:
         """The worst sample in words."""
         if self.speed_ratio >= max(self.force_ratio, self.pressure_ratio):
+            between = ("" if self.bound_ratio is None else
+                       f"; at most {self.bound_ratio:.6f} x at every instant between the checked ones")
             return (f"site {self.site!r} {'still ' if not self.passed else ''}closes in on zone {self.zone!r} at "
                     f"{self.speed_ratio:.6f} x v_allow at gamma = {self.worst_gamma:.3f} (t = {self.worst_time:.3f} s, "
-                    f"{self.worst_distance:.3f} m away, v_allow {self.worst_allowed_speed:.3g} m/s)")
+                    f"{self.worst_distance:.3f} m away, v_allow {self.worst_allowed_speed:.3g} m/s{between})")
         return (f"site {self.site!r} near zone {self.zone!r} would reach the person at {self.contact_speed:.3g} m/s, "
                 f"{max(self.force_ratio, self.pressure_ratio):.4f} x its limit")
 
@@ -136,6 +158,12 @@ class ZoneConstraint:
             for pairs in self._pairs:
                 refuse_damped_pfl(pairs)
         self.joints = robots.site_joints(robot, tuple(dict.fromkeys(s for p in self._pairs for s in p.sites)))
+        self._memo = {}  # the bounds between samples of the last trajectory checked (_between)
+
+    def __getstate__(self):  # the bounds kept for the last trajectory checked are not part of the constraint
+        state = dict(self.__dict__)
+        state["_memo"] = {}
+        return state
 
     def grid_bound(self, points: Points) -> GridBound:
         n = points.q.shape[0]
@@ -145,7 +173,8 @@ class ZoneConstraint:
                                                                    self.pfl)):
             closing = ap["closing"]
             with np.errstate(divide="ignore", invalid="ignore"):
-                bound = np.where(closing > 0, (1.0 - MARGIN) * (va / np.where(closing > 0, closing, 1.0)) ** 2, np.inf)
+                bound = np.where(closing > 0, (1.0 - PLAN_MARGIN) * (va / np.where(closing > 0, closing, 1.0)) ** 2,
+                                 np.inf)
             j = np.argmin(bound, axis=1)
             b = bound[np.arange(n), j]
             for i in np.nonzero(b < x_upper)[0]:
@@ -163,7 +192,7 @@ class ZoneConstraint:
 
     def check(self, points: Points) -> Check:
         m, pfl, t, gamma = self.separation, self.pfl, points.time, points.gamma
-        reports, factor = [], np.zeros(t.size)
+        reports, factor, sampled = [], np.zeros(t.size), []
         for name, (pairs, ap, vp, va) in zip(self.names, _evaluate(self.robot, points, self._pairs, self.zones, m, pfl)):
             dist, closing = ap["distance"], ap["closing"]
             c = np.maximum(closing, 0.0)
@@ -173,6 +202,7 @@ class ZoneConstraint:
             ratio[~np.isfinite(closing) | ~np.isfinite(dist) | np.isnan(va) | np.isnan(ratio)] = np.inf
             over = ratio > 1.0 + SPEED_TOLERANCE
             factor = np.maximum(factor, np.max(np.where(over, ratio * ratio, 0.0), axis=1))  # speed ~ sdot
+            sampled.append((pairs, ap, ratio))
             vc = contact_speed(c, dist, m)
             # the same contact seen by the link model: speed along u scales with the closing speed
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -193,8 +223,122 @@ class ZoneConstraint:
                                           worst_pfl_speed=float(vp[i, j]), min_distance=float(np.min(dist[:, j])),
                                           contact_speed=float(np.max(vc[:, j])), force_ratio=f_ratio,
                                           pressure_ratio=p_ratio, passed=bool(ok)))
-        return Check(tuple(reports), factor)
+        between = None
+        if getattr(points, "pieces", None) is not None and t.size >= 2:
+            between, reports = self._between(points, sampled, reports)
+        return Check(tuple(reports), factor, between)
 
+    def _between(self, points: Points, sampled, reports):
+        """The bound of :mod:`planner.ssm.between` on every interval between consecutive (time-ordered) samples: per
+        interval the largest ``(bound / (1 + SPEED_TOLERANCE))^2`` (sdot^2 terms) over the pairs whose two ends pass,
+        and the reports with their bound, gap and scope.
+
+        The bound of an interval depends only on the trajectory (its pieces) and its two instants: it is kept for the
+        same pieces, so that checking a sample set again after adding instants (the engine's halving) bounds only the
+        intervals that are new."""
+        robot, t = self.robot, points.time
+        if np.any(np.diff(t) <= 0):
+            raise ValueError("the samples must be in increasing time order for the bound between them")
+        n = t.size - 1
+        reports = list(reports)
+        try:
+            robots.bounds.chain_constants(robot)
+        except ValueError as exc:
+            return np.zeros(n), tuple(replace(r, scope=f"checked instants ({exc})") for r in reports)
+        memo = self._memo
+        if memo.get("pieces") is not points.pieces:
+            memo.clear()
+            memo["pieces"] = points.pieces
+        known = memo.setdefault("spans", {})
+        spans = list(zip(t[:-1].tolist(), t[1:].tolist()))
+        todo = np.array([i for i, sp in enumerate(spans) if sp not in known], dtype=np.intp)
+        if todo.size:
+            for i, row in zip(todo.tolist(), self._bound_rows(points, sampled, todo)):
+                known[spans[i]] = row
+        bound = np.array([known[sp] for sp in spans]).reshape(n, len(reports))
+        out = np.zeros(n)
+        k = 0
+        for pairs, ap, ratio in sampled:
+            for j in range(len(pairs.sites)):
+                r, e0 = bound[:, k], reports[k]
+                inside = ratio[:, j] <= 1.0 + SPEED_TOLERANCE
+                judged = inside[:-1] & inside[1:] & np.isfinite(r)
+                out = np.maximum(out, np.where(judged, (r / (1.0 + SPEED_TOLERANCE)) ** 2, 0.0))
+                if not np.isfinite(r).all():
+                    reports[k] = replace(e0, scope="checked instants")
+                else:
+                    ends = np.maximum(ratio[:-1, j], ratio[1:, j])
+                    reports[k] = replace(e0, bound_ratio=float(np.max(r)) if n else e0.speed_ratio,
+                                         gap=float(np.max(r - ends)) if n else 0.0, scope="every instant",
+                                         passed=bool(e0.passed and np.all(r[judged] <= 1.0 + SPEED_TOLERANCE)))
+                k += 1
+        return out, tuple(reports)
+
+    def _bound_rows(self, points: Points, sampled, rows):
+        """The bound (len(rows), pairs) on the intervals ``rows`` (from sample ``i`` to ``i + 1``), per (zone, site) pair
+        in the order of the reports: first with the body part's mass for the robot's (cheap, and enough where the
+        site is far from the limit), then, where that exceeds 1, with the bounds of the robot's reduced mass."""
+        robot, t = self.robot, points.time
+        ia, ib = rows, rows + 1
+        h = t[ib] - t[ia]
+        motion = points.pieces.interval_motion(t[ia], t[ib])
+        sites = tuple(dict.fromkeys(s for pairs, _, _ in sampled for s in pairs.sites))
+        speed = {}
+        for site in sites:
+            tgt = robots.target(robot, site)
+            ts = robots.target_states(robot, points.states, tgt)
+            a = robots.TargetStates(tgt, ts.G0[ia], ts.G1[ia], ts.J0[ia], ts.J1[ia], ts.rotation[ia])
+            b = robots.TargetStates(tgt, ts.G0[ib], ts.G1[ib], ts.J0[ib], ts.J1[ib], ts.rotation[ib])
+            speed[site] = robots.speed_bound(robot, a, b, points.dq[ia], points.dq[ib], motion, h, acceleration=True)
+        out = np.zeros((rows.size, sum(len(p.sites) for p, _, _ in sampled)))
+        k = 0
+        for pairs, ap, _ in sampled:
+            dist, centre, closing = ap["distance"], ap["centre"], ap["closing"]
+            for j, site in enumerate(pairs.sites):
+                V, A = speed[site]
+                C, turn_n = closing_bound(V, A, closing[ia, j], closing[ib, j], centre[ia, j], centre[ib, j], h)
+                has_axis = robot.site(site).axis is not None
+                N, s_lo, turn_u = np.zeros(rows.size), np.full(rows.size, -np.inf), np.full(rows.size, np.inf)
+                if has_axis:
+                    omega = np.sum(motion[0][:, list(robots.target(robot, site).chain)], axis=1)
+                    nrm = np.maximum(ap["normal"][:, j], 0.0)
+                    N, s_lo, turn_u = normal_bound(V, A, omega, nrm[ia], nrm[ib], ap["across"][ia, j],
+                                                   ap["across"][ib, j], closing[ia, j], closing[ib, j],
+                                                   centre[ia, j], centre[ib, j], h)
+                lam_min, lam_max = ap["lam"][ia, j, 0], ap["lam"][ia, j, 1]
+                regions = [(e_r, float(1.0 / inv) if inv > 0 else np.inf)
+                           for e_r, inv in zip(pairs.energy[j], pairs.inv_human_mass[j]) if np.isfinite(e_r)]
+
+                def judge(sel, growth=None):
+                    vn = vu = np.zeros(sel.size)
+                    if self.pfl:
+                        vn = vu = np.full(sel.size, np.inf)
+                        for e_r, m_h in regions:
+                            c = 0.0 if np.isinf(m_h) else 1.0 / m_h
+                            if growth is None:  # the robot's mass infinite: 1/M_h
+                                i_n = i_u = np.full(sel.size, c)
+                            else:
+                                g = growth[(site, m_h)]
+                                i_n = inverse_mass_floor(ap["inv_n"][ia[sel], j], lam_max[sel], lam_min[sel], c,
+                                                         turn_n[sel], h[sel], g)
+                                # along the link's axis (s_lo <= 0) the link model's robot mass is infinite
+                                i_u = np.where(s_lo[sel] > 0, inverse_mass_floor(
+                                    ap["inv_u"][ia[sel], j], lam_max[sel], lam_min[sel], c, turn_u[sel], h[sel], g), c)
+                            vn = np.minimum(vn, np.sqrt(2.0 * e_r * i_n))
+                            vu = np.minimum(vu, np.sqrt(2.0 * e_r * i_u))
+                    return closing_ratio_bound(self.separation, V[sel], C[sel], N[sel], dist[ia[sel], j],
+                                               dist[ib[sel], j], h[sel], vn, vu, has_axis)
+
+                r = judge(np.arange(rows.size))
+                again = np.nonzero(~(r <= 1.0))[0]
+                if self.pfl and again.size:
+                    human = sorted({m for _, m in regions})
+                    growth = site_mass_growth(robot, points, (site,), human, ia[again], ib[again],
+                                              tuple(x[again] for x in motion))
+                    r[again] = np.minimum(r[again], judge(again, growth))
+                out[:, k] = r
+                k += 1
+        return out
     def settings(self) -> dict:
         s = self.spec
         return {"separation": self.separation.summary(), "pfl": self.pfl, "speed_tolerance": SPEED_TOLERANCE,
