@@ -70,9 +70,11 @@ NOT_PROMISED = (
     "has a site), or clamping geometries the two-mass model does not describe; a link lying along a limb is a line "
     "over the whole overlap, so a partial overlap where only the limb's end (elbow, shoulder) lies on the link is "
     "not modelled;",
-    "between the checked instants: speed and separation monitoring, joint torques or a "
-    "position-dependent joint speed limit (the FR3's) (their entries say what they cover); nor that the robot tracks "
-    "the trajectory exactly (controller error, payload changes, stopping behaviour are outside it);",
+    "between the checked instants: joint torques or a position-dependent joint speed limit (the FR3's) (their "
+    "entries say what they cover), or the peak force and pressure that speed and separation monitoring's contact "
+    "model computes (its speed ratio is bounded there, and keeps the contact within v_PFL by the construction of "
+    "v_allow); nor that the robot tracks the trajectory exactly (controller error, payload changes, stopping "
+    "behaviour are outside it);",
     "without a jerk limit (jerk_limit, --jerk-limit, --controller franka), that the controller accepts the timing's "
     "jerk: TOPP-RA's constant-acceleration segments switch the acceleration at once, and a controller that limits "
     "jerk (libfranka does, for the Panda and the FR3, whose jerk limits the certificate records) smooths those "
@@ -517,8 +519,9 @@ def _hazard_tables(entries, hazards, limit_set) -> str:
             "<i>Bound / limit, every instant</i>: an upper bound of the ratio at every instant between the checked ones "
             "and at every point of a link segment, from the joint motion's exact bounds and the robot's geometry and "
             "inertia (robots.bounds); <i>largest gap</i>: the most it exceeds the larger of the two checked instants "
-            "around it. <i>Covers</i>: every instant, or the checked instants only where no bound is derived (the "
-            "damped check).</p>")
+            "around it (for damped tissue, of the speed ratio v / v_max(μ)). <i>Covers</i>: every instant, or the "
+            "checked instants only where no bound is derived (a joint the bounds are not derived for, or a direction "
+            "in which the robot's effective mass has no bound).</p>")
 
 
 _JOINT_UNITS = {"velocity": "rad/s", "acceleration": "rad/s²", "jerk": "rad/s³", "torque": "N m"}
