@@ -28,7 +28,7 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 # Rewrites benchmarks/results/ (cycle_time.md/.json/.png, speed.md/.json, ssm.md/.json/.png, damping.md/.json, batch.md, path_tolerance.md/.json, every_instant.md/.json,
-# jerk_controllers.md/.json, retime_floor.md); about 40 min on 2 cores (cycle_time.py and damping.py take most of it). speed.py runs vsensor_speed.py's and planner_speed.py's measurements (each still runs alone).
+# every_point.md/.json, jerk_controllers.md/.json, retime_floor.md); about an hour on 2 cores (cycle_time.py, damping.py and every_point.py take most of it). speed.py runs vsensor_speed.py's and planner_speed.py's measurements (each still runs alone).
 bench: $(STAMP)
 	$(PY) benchmarks/cycle_time.py
 	$(PY) benchmarks/speed.py
@@ -37,6 +37,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/batch.py
 	$(PY) benchmarks/path_tolerance.py
 	$(PY) benchmarks/every_instant.py
+	$(PY) benchmarks/every_point.py
 	$(PY) benchmarks/jerk_controllers.py
 	$(PY) benchmarks/posture.py
 	$(PY) benchmarks/robots_kinematics.py

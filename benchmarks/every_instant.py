@@ -43,6 +43,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tests"))
 
 import cycle_time as ct  # noqa: E402
+from _timing import timed_pair  # noqa: E402
 import planner  # noqa: E402
 import robots  # noqa: E402
 from planner import engine  # noqa: E402
@@ -87,15 +88,8 @@ def evaluate(args) -> dict:
         row["error"] = f"time_optimal: {exc}"
         return row
     try:
-        t0 = time.perf_counter()
-        old = samples_only(rob, wp, spec, GRID)
-        row["seconds_samples"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        new = planner.retime(rob, wp, spec, gridpoints=GRID)
-        row["seconds_every_instant"] = time.perf_counter() - t0
-        t0 = time.perf_counter()  # timed again, now that both ran once in this process (shared caches)
-        samples_only(rob, wp, spec, GRID)
-        row["seconds_samples"] = time.perf_counter() - t0
+        row["seconds_samples"], old, row["seconds_every_instant"], new = timed_pair(
+            lambda: samples_only(rob, wp, spec, GRID), lambda: planner.retime(rob, wp, spec, gridpoints=GRID))
     except ValueError as exc:
         row["error"] = f"retime: {exc}"
         return row
