@@ -142,7 +142,7 @@ def site_lines(cert):
                      f"{fmt_ratio(h.pressure_ratio):>14} {h.worst_time:>14.3f} {every:>13}  {'yes' if h.passed else 'NO'}")
     if any(h.bound_ratio is not None for h in cert.sites.values()):
         lines.append("  every instant: a bound of the larger ratio at every instant between the checked ones (and every "
-                     "point of a link segment)")
+                     "point of a link segment)" + ("; for damped tissue of the speed ratio" if damped else ""))
     for e in cert.joint_limits:
         lines.append(f"  joint {e.limit} / limit: {fmt_ratio(e.worst_ratio)} ({e.joint} at t = {e.worst_time:.3f} s)  "
                      f"{'yes' if e.passed else 'NO'}")
