@@ -80,8 +80,9 @@ its value at ``t_a`` (:func:`mass_growth`: ``u^T (W + c I) u >= D_lo u^T C_a u``
 speed besides the energy: :meth:`vsensor.DampedLimit.speed_ratio_bound`): ``|v(t)| <= (|v_a| + |v_b| + h nu1) / 2``
 with ``nu1`` as above, ``|v|`` at an instant largest at one end of a segment (``v`` is affine along it).
 
-What it does not cover: prismatic joints (refused: the planner then judges the checked instants only, and says so),
-and separation monitoring's ratios (judged at the checked instants, and said so). Validated in
+Speed and separation monitoring's bound between the checked instants (:mod:`planner.ssm.between`) takes the speed and
+acceleration bounds and the mass growth from here. What it does not cover: prismatic joints (refused: the planner then
+judges the checked instants only, and says so). Validated in
 ``tests/test_every_point.py`` against dense evaluation (25 instants inside each interval of 50-150 ms, every point every
 1 mm, the UR5, Panda and iiwa 14, free and clamped): never below it.
 """

@@ -73,9 +73,10 @@ class Evaluator:
                 axis = None if site.axis is None else np.asarray(site.axis, float)
                 self.parts.append((name, model.getFrameId(site.frame), np.zeros((1, 3)), axis, False))
 
-    def __call__(self, q, qd, human_mass, speeds=None):
+    def __call__(self, q, qd, human_mass, speeds=None, masses=None):
         """Per name, the largest energy over its points and admissible directions at ``(q, qd)``; and into the dict
-        ``speeds`` if given, per name the largest speed [m/s] of its points."""
+        ``speeds`` if given, per name the largest speed [m/s] of its points; into ``masses``, per name the extreme
+        eigenvalues (points, 2) of the inverse reduced-mass matrix ``G M^-1 G^T + I / M_h`` at its points."""
         model, data = self.model, self.data
         M = pin.crba(model, data, q).copy()
         M = np.triu(M) + np.triu(M, 1).T + np.diag(self.robot.armature)
@@ -103,6 +104,9 @@ class Evaluator:
             if speeds is not None:
                 speeds[name] = float(np.max(np.linalg.norm(Jp @ qd, axis=1)))
             G = np.einsum("ik,nkv->niv", P.T, Jp)
+            if masses is not None:
+                ev = np.linalg.eigvalsh(G @ Minv @ np.swapaxes(G, 1, 2) + c * np.eye(P.shape[1]))
+                masses[name] = ev[:, [0, -1]]
             if c > 0:
                 bvec = G @ qd
                 W = G @ Minv @ np.swapaxes(G, 1, 2) + c * np.eye(P.shape[1])
@@ -272,7 +276,8 @@ def test_bound_between_sparse_instants_covers_the_dense_worst(name, human_mass, 
     """At 25 instants of a plain time-optimal trajectory (intervals of 50-150 ms, far sparser than a certificate's),
     every link segment's bound over each interval is at least the worst energy found in it by evaluating the robot
     at 24 instants inside (and a bounded optimiser over t at its worst one), every point every 1 mm, free and clamped;
-    at the instants themselves the exact worst (robots.worst_energy) agrees with that evaluation."""
+    at the instants themselves the exact worst (robots.worst_energy) agrees with that evaluation; the speed bound and
+    the reduced mass's growth likewise."""
     robot = getattr(robots, name)()
     rng = np.random.default_rng(seed)
     lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
@@ -294,13 +299,25 @@ def test_bound_between_sparse_instants_covers_the_dense_worst(name, human_mass, 
     inside = [np.linspace(t[i], t[i + 1], 26)[1:-1] for i in range(h.size)]
     dense = {n: np.zeros(h.size) for n in names}
     fastest = {n: np.zeros(h.size) for n in names}
+    # the mass growth: per interval the largest ratio of the heaviest (lightest) direction's reduced mass inside it to
+    # that at its start, over the points (a direction fixed in the link's frame is one of the plane's, so the claim
+    # per direction bounds these two)
+    start = [None] * h.size
+    grew = {n: np.zeros(h.size) for n in names}
     for i, ti in enumerate(inside):
+        mt = {}
+        ev(q[i], qd[i], human_mass, None, mt)
+        start[i] = mt
         for qq, vv in zip(tr(ti), tr.velocity(ti)):
-            sp = {}
-            e = ev(qq, vv, human_mass, sp)
+            sp, ms = {}, {}
+            e = ev(qq, vv, human_mass, sp, ms)
             for n in names:
                 dense[n][i] = max(dense[n][i], e[n])
                 fastest[n][i] = max(fastest[n][i], sp[n])
+                a, b = start[i][n], ms[n]  # an infinite mass at the start (0) bounds nothing to check
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    r = np.where(a > 0, a / np.where(b > 0, b, 0.0), 0.0)
+                grew[n][i] = max(grew[n][i], float(np.max(r)))
     at = [ev(qq, vv, human_mass) for qq, vv in zip(q, qd)]
     for n in names:
         tgt = robots.target(robot, n)
@@ -316,6 +333,10 @@ def test_bound_between_sparse_instants_covers_the_dense_worst(name, human_mass, 
         assert np.all(dense[n] <= bound * (1 + 1e-9)), (n, np.max(dense[n] / bound))
         speed = robots.speed_bound(robot, _split(ts, rows), _split(ts, rows + 1), qd[:-1], qd[1:], motion, h)
         assert np.all(fastest[n] <= speed * (1 + 1e-9)), (n, np.max(fastest[n] / speed))
+        shared = robots.bounds.shared_terms(robot, Minv[:-1], M[:-1], M[1:], motion, h)
+        growth = robots.bounds.mass_growth(robot, _split(ts, rows), _split(ts, rows + 1), Minv[:-1], Minv[1:], M[1:],
+                                           qd[:-1], qd[1:], motion, h, human_mass, shared=shared)
+        assert np.all(grew[n] <= growth * (1 + 1e-9)), (n, np.max(grew[n] / growth))
         # its worst interval, optimised over t
         i = int(np.argmax(dense[n] / np.maximum(bound, 1e-300)))
         r = minimize_scalar(lambda x: -ev(tr(np.array([x]))[0], tr.velocity(np.array([x]))[0], human_mass)[n],
