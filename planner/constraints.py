@@ -60,6 +60,9 @@ class Points:
     pieces : planner.pieces.TimedPieces or None
         The timed trajectory between the samples, as polynomial pieces, when it is known: a constraint that can
         bound it over every instant does so (the joint limits); None at the grid points.
+    intervals : ndarray (n - 1,) of bool or None
+        Which consecutive samples are the ends of an interval of the trajectory to bound between (the engine's
+        halving checks runs of intervals together; the step from one run to the next is none). None: every pair.
     """
 
     q: np.ndarray
@@ -69,6 +72,7 @@ class Points:
     states: object
     ddq: np.ndarray | None = None
     pieces: object = None
+    intervals: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -352,7 +352,7 @@ def refined_check(robot, constraints, t, evaluate, pieces, sampling, states=None
         halves = np.zeros(t.size - 1, dtype=bool)
         halves[mid - 1] = halves[mid] = True
         local, inner = _local_runs(halves)
-        sub = Points(q[local], qd[local], gamma[local], t[local], states.take(local), qdd[local], pieces)
+        sub = Points(q[local], qd[local], gamma[local], t[local], states.take(local), qdd[local], pieces, inner)
         sub_checks = [c.check(sub) for c in bounding]
         open_ = np.zeros(t.size - 1, dtype=bool)
         open_[local[:-1][inner]] = _open_intervals(sub_checks)[inner]

@@ -568,6 +568,10 @@ class PFLConstraint:
             keys.setdefault((hz.site, hz.human_mass), []).append(k)
         spans = list(zip(t[:-1].tolist(), t[1:].tolist()))
         known = {key: memo.setdefault(key, {}) for key in keys}
+        real = np.ones(n, dtype=bool) if points.intervals is None else np.asarray(points.intervals, bool)
+        for i in np.nonzero(~real)[0]:  # not an interval of the trajectory (a step between runs): nothing to bound
+            for key in keys:
+                known[key].setdefault(spans[i], (0.0,) + (0.0,) * len(keys[key]))
         need = {key: np.array([sp not in known[key] for sp in spans], dtype=bool) for key in keys}
         todo = np.nonzero(np.logical_or.reduce(list(need.values())))[0] if keys else np.zeros(0, dtype=np.intp)
         if todo.size:

@@ -99,8 +99,8 @@ def approach_state(pos, vel, A, axis, nearest, radius):
         ``|nearest - pos|`` [m] (from the site's centre);
     ``across``
         ``|n - (n . a) a|``, the part of ``n`` across the link axis ``a`` (0 for a sphere site and inside);
-    ``lam``
-        the smallest and the largest eigenvalue of ``A`` [1/kg] (..., 2);
+    ``A``
+        the given ``A`` itself;
     ``closing``
         ``n . v``, the rate at which the separation shrinks;
     ``inv_n``
@@ -136,8 +136,7 @@ def approach_state(pos, vel, A, axis, nearest, radius):
         normal = np.where(inside, -1.0, normal)
     return {"distance": np.maximum(dist - radius, 0.0), "centre": dist, "closing": closing,
             "inv_n": np.maximum(inv_n, 0.0), "inv_u": np.maximum(inv_u, 0.0), "normal": normal,
-            "across": np.where(has_axis & ~inside, np.sqrt(np.maximum(s2, 0.0)), 0.0),
-            "lam": np.linalg.eigvalsh(A)[..., [0, -1]]}
+            "across": np.where(has_axis & ~inside, np.sqrt(np.maximum(s2, 0.0)), 0.0), "A": A}
 
 
 def pfl_closing_speed(pairs: SitePairs, ap: dict):

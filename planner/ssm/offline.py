@@ -37,7 +37,7 @@ SPEED_TOLERANCE = 1e-9
 #: Relative margin of the grid bound on ``sdot^2`` (instead of :data:`planner.MARGIN`): the bound between the checked
 #: instants (:mod:`planner.ssm.between`) exceeds the samples by a first-order term in their spacing, so a trajectory
 #: planned at 1e-4 below the limit is proven only after many halvings (the paper line 0.3 m from an operator: 54 s
-#: instead of 0.05 s); 5e-3 in ``sdot^2`` (0.25 % of the speed) lets a few prove it (2.8 s, 0.23 % longer), measured.
+#: instead of 0.03 s); 5e-3 in ``sdot^2`` (0.25 % of the speed) lets a few prove it (1.3 s, 0.23 % longer), measured.
 PLAN_MARGIN = 5e-3
 
 
@@ -251,11 +251,13 @@ class ZoneConstraint:
             memo["pieces"] = points.pieces
         known = memo.setdefault("spans", {})
         spans = list(zip(t[:-1].tolist(), t[1:].tolist()))
-        todo = np.array([i for i, sp in enumerate(spans) if sp not in known], dtype=np.intp)
+        real = np.ones(n, dtype=bool) if points.intervals is None else np.asarray(points.intervals, bool)
+        todo = np.array([i for i, sp in enumerate(spans) if real[i] and sp not in known], dtype=np.intp)
         if todo.size:
             for i, row in zip(todo.tolist(), self._bound_rows(points, sampled, todo)):
                 known[spans[i]] = row
-        bound = np.array([known[sp] for sp in spans]).reshape(n, len(reports))
+        zero = np.zeros(len(reports))  # a step between runs of intervals: not bounded, not judged
+        bound = np.array([known[sp] if real[i] else zero for i, sp in enumerate(spans)]).reshape(n, len(reports))
         out = np.zeros(n)
         k = 0
         for pairs, ap, ratio in sampled:
@@ -284,11 +286,14 @@ class ZoneConstraint:
         motion = points.pieces.interval_motion(t[ia], t[ib])
         sites = tuple(dict.fromkeys(s for pairs, _, _ in sampled for s in pairs.sites))
         speed = {}
+        used, where = np.unique(np.r_[ia, ib], return_inverse=True)  # each sample once
+        wa, wb = where[:ia.size], where[ia.size:]
+        sub = points.states.take(used)
         for site in sites:
             tgt = robots.target(robot, site)
-            ts = robots.target_states(robot, points.states, tgt)
-            a = robots.TargetStates(tgt, ts.G0[ia], ts.G1[ia], ts.J0[ia], ts.J1[ia], ts.rotation[ia])
-            b = robots.TargetStates(tgt, ts.G0[ib], ts.G1[ib], ts.J0[ib], ts.J1[ib], ts.rotation[ib])
+            ts = robots.target_states(robot, sub, tgt)
+            a = robots.TargetStates(tgt, ts.G0[wa], ts.G1[wa], ts.J0[wa], ts.J1[wa], ts.rotation[wa])
+            b = robots.TargetStates(tgt, ts.G0[wb], ts.G1[wb], ts.J0[wb], ts.J1[wb], ts.rotation[wb])
             speed[site] = robots.speed_bound(robot, a, b, points.dq[ia], points.dq[ib], motion, h, acceleration=True)
         out = np.zeros((rows.size, sum(len(p.sites) for p, _, _ in sampled)))
         k = 0
@@ -305,7 +310,6 @@ class ZoneConstraint:
                     N, s_lo, turn_u = normal_bound(V, A, omega, nrm[ia], nrm[ib], ap["across"][ia, j],
                                                    ap["across"][ib, j], closing[ia, j], closing[ib, j],
                                                    centre[ia, j], centre[ib, j], h)
-                lam_min, lam_max = ap["lam"][ia, j, 0], ap["lam"][ia, j, 1]
                 regions = [(e_r, float(1.0 / inv) if inv > 0 else np.inf)
                            for e_r, inv in zip(pairs.energy[j], pairs.inv_human_mass[j]) if np.isfinite(e_r)]
 
@@ -319,11 +323,12 @@ class ZoneConstraint:
                                 i_n = i_u = np.full(sel.size, c)
                             else:
                                 g = growth[(site, m_h)]
-                                i_n = inverse_mass_floor(ap["inv_n"][ia[sel], j], lam_max[sel], lam_min[sel], c,
-                                                         turn_n[sel], h[sel], g)
+                                lam_min, lam_max = lam[:, 0], lam[:, 1]
+                                i_n = inverse_mass_floor(ap["inv_n"][ia[sel], j], lam_max, lam_min, c, turn_n[sel],
+                                                         h[sel], g)
                                 # along the link's axis (s_lo <= 0) the link model's robot mass is infinite
                                 i_u = np.where(s_lo[sel] > 0, inverse_mass_floor(
-                                    ap["inv_u"][ia[sel], j], lam_max[sel], lam_min[sel], c, turn_u[sel], h[sel], g), c)
+                                    ap["inv_u"][ia[sel], j], lam_max, lam_min, c, turn_u[sel], h[sel], g), c)
                             vn = np.minimum(vn, np.sqrt(2.0 * e_r * i_n))
                             vu = np.minimum(vu, np.sqrt(2.0 * e_r * i_u))
                     return closing_ratio_bound(self.separation, V[sel], C[sel], N[sel], dist[ia[sel], j],
@@ -335,6 +340,7 @@ class ZoneConstraint:
                     human = sorted({m for _, m in regions})
                     growth = site_mass_growth(robot, points, (site,), human, ia[again], ib[again],
                                               tuple(x[again] for x in motion))
+                    lam = np.linalg.eigvalsh(ap["A"][ia[again], j])[:, [0, -1]]  # A's extremes at the starts
                     r[again] = np.minimum(r[again], judge(again, growth))
                 out[:, k] = r
                 k += 1
