@@ -276,6 +276,23 @@ def independent_pfl_speed(lam, n, spec, robot, site, inv_m=None):
     return np.min([np.sqrt(2 * (1 - MARGIN) * h.energy_budget * (inv_m + 1 / h.human_mass)) for h in hz], axis=0)
 
 
+def independent_ratios(robot, traj, t, zone, m, pfl=True):
+    """Per site of SPEC, closing speed / v_allow (t.size,) of ``traj`` at the times ``t`` against ``zone``, from the
+    site states, the independent v_PFL and the independent v_allow (0 where not closing)."""
+    q, qd = traj(t), traj.velocity(t)
+    out = {}
+    for site in SPEC.sites:
+        pos, vel, lam, axis = site_state(robot, q, qd, site)
+        diff = zone.nearest(pos) - pos
+        dist = np.linalg.norm(diff, axis=1)
+        n = diff / dist[:, None]
+        closing = np.sum(n * vel, axis=1)
+        vp = independent_pfl_closing(lam, n, vel, axis, SPEC, robot, site) if pfl else np.zeros(t.size)
+        va = independent_allowed(np.maximum(dist - robot.sites[site].impactor.radius, 0.0), vp, m)
+        out[site] = np.where(closing > 0, closing / va, 0.0)
+    return out
+
+
 def independent_pfl_closing(lam, n, vel, axis, spec, robot, site):
     """The PFL-safe speed as a closing speed: min of the point model along n and the link model (n projected
     across the link axis, normalised, as the planner's fixed mode), per row."""
@@ -415,18 +432,9 @@ def test_offline_retime_never_exceeds_allowed_speed(robot, waypoints, distance, 
     frac = np.arange(DENSE_PER_INTERVAL) / DENSE_PER_INTERVAL
     t = np.unique(np.r_[(t_grid[:-1, None] + np.diff(t_grid)[:, None] * frac).ravel(),
                         np.arange(0.0, traj.duration, 5e-4), traj.duration])
-    q, qd = traj(t), traj.velocity(t)
     zone = operator(distance)
     worst = 0.0
-    for site in SPEC.sites:
-        pos, vel, lam, axis = site_state(robot, q, qd, site)
-        diff = zone.nearest(pos) - pos
-        dist = np.linalg.norm(diff, axis=1)
-        n = diff / dist[:, None]
-        closing = np.sum(n * vel, axis=1)
-        vp = independent_pfl_closing(lam, n, vel, axis, SPEC, robot, site) if pfl else np.zeros(t.size)
-        va = independent_allowed(np.maximum(dist - robot.sites[site].impactor.radius, 0.0), vp, m)
-        ratio = np.where(closing > 0, closing / va, 0.0)
+    for site, ratio in independent_ratios(robot, traj, t, zone, m, pfl).items():
         i = int(np.argmax(ratio))
         assert ratio[i] <= 1.0 + 1e-6, f"site {site}: {ratio[i]:.8f} x v_allow at t = {t[i]:.4f} s"
         worst = max(worst, ratio[i])
@@ -638,19 +646,7 @@ def test_offline_speed_within_v_allow_at_every_instant_of_a_corner(robot):
     m = ssm.DEFAULT_SEPARATION
 
     def ratio(t):
-        t = np.atleast_1d(t)
-        q, qd = traj(t), traj.velocity(t)
-        out = np.zeros(t.size)
-        for site in SPEC.sites:
-            pos, vel, lam, axis = site_state(robot, q, qd, site)
-            diff = zone.nearest(pos) - pos
-            dist = np.linalg.norm(diff, axis=1)
-            n = diff / dist[:, None]
-            closing = np.sum(n * vel, axis=1)
-            vp = independent_pfl_closing(lam, n, vel, axis, SPEC, robot, site)
-            va = independent_allowed(np.maximum(dist - robot.sites[site].impactor.radius, 0.0), vp, m)
-            out = np.maximum(out, np.where(closing > 0, closing / va, 0.0))
-        return out
+        return np.max(list(independent_ratios(robot, traj, np.atleast_1d(t), zone, m).values()), axis=0)
 
     tc = corner_time(res, c)
     t = np.unique(np.r_[np.arange(0.0, traj.duration, 2e-4), traj.duration,

@@ -56,22 +56,15 @@ CELLS = 32
 _NODES = np.unique(np.r_[np.linspace(0.0, 1.0, CELLS + 1), np.linspace(1.0 - 1.0 / CELLS, 1.0, CELLS + 1)])
 
 
-def site_mass_growth(robot, points, sites, human_masses, ia, ib, motion=None):
-    """Per site and body part mass, ``g`` (m,): the reduced mass in every direction at every instant of each interval
-    from sample ``ia`` to ``ib`` (m,) is at most ``g`` times its value in that direction at sample ``ia``
+def site_mass_growth(robot, states, Minv, M, dq, wa, wb, motion, h, shared, sites, human_masses):
+    """Per site and body part mass, ``g`` (m,): the reduced mass in every direction at every instant of each of m
+    intervals is at most ``g`` times its value in that direction at the interval's start
     (:func:`robots.bounds.mass_growth` on the site's point with every world direction admissible; ``inf`` where the
-    stated quantities give none): {(site, M_h): (m,)}. ``motion``: the joint motion bounds over those intervals if the
-    caller has them."""
-    t = points.time
-    used, where = np.unique(np.r_[ia, ib], return_inverse=True)  # each sample once
-    wa, wb = where[:ia.size], where[ia.size:]
-    states = points.states.take(used)
-    Minv = states.inverse_mass_matrix
-    M = np.linalg.inv(Minv)
-    motion = points.pieces.interval_motion(t[ia], t[ib]) if motion is None else motion
-    h = t[ib] - t[ia]
-    shared = robots.bounds.shared_terms(robot, Minv[wa], M[wa], M[wb], motion, h)
-    dq = points.dq[used]
+    stated quantities give none): {(site, M_h): (m,)}.
+
+    The configuration's work is the caller's, done once for every site: ``states`` (:class:`robots.JointStates`),
+    ``Minv``, ``M`` (k, nv, nv) and ``dq`` (k, nv) at k samples; ``wa``, ``wb`` (m,) the intervals' ends among them;
+    ``motion``, ``h`` and ``shared`` (:func:`robots.bounds.shared_terms`) of the m intervals."""
     out = {}
     for site in sites:
         sphere = replace(robots.target(robot, site), basis=np.eye(3), world=True)

@@ -295,6 +295,16 @@ class ZoneConstraint:
             a = robots.TargetStates(tgt, ts.G0[wa], ts.G1[wa], ts.J0[wa], ts.J1[wa], ts.rotation[wa])
             b = robots.TargetStates(tgt, ts.G0[wb], ts.G1[wb], ts.J0[wb], ts.J1[wb], ts.rotation[wb])
             speed[site] = robots.speed_bound(robot, a, b, points.dq[ia], points.dq[ib], motion, h, acceleration=True)
+        mass_terms = {}
+
+        def masses_of():  # M and what the mass bounds share, once per set of intervals, for every site
+            if not mass_terms:
+                Minv = sub.inverse_mass_matrix
+                M = np.linalg.inv(Minv)
+                mass_terms.update(Minv=Minv, M=M, dq=points.dq[used],
+                                  shared=robots.bounds.shared_terms(robot, Minv[wa], M[wa], M[wb], motion, h))
+            return mass_terms
+
         out = np.zeros((rows.size, sum(len(p.sites) for p, _, _ in sampled)))
         k = 0
         for pairs, ap, _ in sampled:
@@ -338,8 +348,10 @@ class ZoneConstraint:
                 again = np.nonzero(~(r <= 1.0))[0]
                 if self.pfl and again.size:
                     human = sorted({m for _, m in regions})
-                    growth = site_mass_growth(robot, points, (site,), human, ia[again], ib[again],
-                                              tuple(x[again] for x in motion))
+                    mt = masses_of()
+                    growth = site_mass_growth(robot, sub, mt["Minv"], mt["M"], mt["dq"], wa[again], wb[again],
+                                              tuple(x[again] for x in motion), h[again],
+                                              {k: v[again] for k, v in mt["shared"].items()}, (site,), human)
                     lam = np.linalg.eigvalsh(ap["A"][ia[again], j])[:, [0, -1]]  # A's extremes at the starts
                     r[again] = np.minimum(r[again], judge(again, growth))
                 out[:, k] = r
